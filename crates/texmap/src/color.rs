@@ -1,0 +1,1 @@
+//! sRGB transfer functions (placeholder until the io work lands).

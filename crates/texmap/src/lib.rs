@@ -1,0 +1,31 @@
+//! # texmap
+//!
+//! Alias-free texture mapping and image warping: the methods of Heckbert's *Survey of Texture
+//! Mapping* (1986), measured.
+//!
+//! The crate keeps the survey's split visible:
+//! - [`mapping`]: screen → texture maps (homography, affine, bilinear patch, triangle), each
+//!   giving a [`Footprint`]: texture position plus the exact 2×2 Jacobian.
+//! - [`texture`]: linear-light premultiplied RGBA storage, wrap modes, and the one texel
+//!   accessor, [`Texture::fetch`], which reports to a [`Probe`].
+//! - [`filter`]: access functions that turn a footprint into a filtered colour, chosen at run
+//!   time by name ([`FilterKind`]).
+//! - [`scan`]: screen-order scanning that hands each pixel's footprint to a filter.
+//! - [`io`] and [`color`]: files in and out, sRGB transfer functions.
+//!
+//! Conventions, fixed once: pixel and texel centres at `+0.5`; full pixel-to-pixel
+//! derivatives; filtering in linear light with premultiplied alpha.
+
+pub mod color;
+pub mod error;
+pub mod filter;
+pub mod io;
+pub mod mapping;
+pub mod probe;
+pub mod scan;
+pub mod texture;
+
+pub use crate::error::{Error, Result};
+pub use crate::mapping::{Footprint, Mapping};
+pub use crate::probe::{CountingProbe, NoProbe, Probe};
+pub use crate::texture::{Image, Rgba, Texture, Wrap, WrapMode};

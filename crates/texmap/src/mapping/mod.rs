@@ -1,0 +1,113 @@
+//! Mappings from screen space to texture space, each with its exact Jacobian (survey,
+//! "Mapping"; ALGORITHMS.md §1).
+//!
+//! Conventions, fixed here for the whole crate:
+//! - Screen coordinates are pixels with pixel `(x, y)` covering `[x, x+1) × [y, y+1)`, so its
+//!   centre is `(x + 0.5, y + 0.5)`.
+//! - Texture coordinates are level-0 texels with the same convention (centre at `+0.5`).
+//! - Derivatives are *full* pixel-to-pixel derivatives: `du_dx` is the change of `u` for a
+//!   step of one whole pixel in `x` (not a half pixel as some systems use).
+
+// mod affine;
+// mod bilinear_patch;
+// mod homography;
+// mod triangle;
+
+// pub use self::affine::Affine;
+// pub use self::bilinear_patch::{BilinearMapping, BilinearPatch};
+// pub use self::homography::Homography;
+// pub use self::triangle::Triangle;
+
+use glam::DVec2;
+
+/// Where a screen pixel's centre lands in the texture, and how the texture stretches there.
+///
+/// `(u, v)` are level-0 texel coordinates (texel centres at `+0.5`). The Jacobian
+/// `J = [[du_dx, du_dy], [dv_dx, dv_dy]]` holds *full* pixel-to-pixel derivatives in texels per
+/// pixel: the columns `(du_dx, dv_dx)` and `(du_dy, dv_dy)` are the texture-space images of a
+/// one-pixel step in `x` and in `y`. A 1:1 identity warp has `J = I`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    /// Texel coordinate along the texture's width.
+    pub u: f32,
+    /// Texel coordinate along the texture's height.
+    pub v: f32,
+    /// ∂u/∂x, texels per pixel.
+    pub du_dx: f32,
+    /// ∂v/∂x, texels per pixel.
+    pub dv_dx: f32,
+    /// ∂u/∂y, texels per pixel.
+    pub du_dy: f32,
+    /// ∂v/∂y, texels per pixel.
+    pub dv_dy: f32,
+}
+
+impl Footprint {
+    /// A footprint from a position and the Jacobian `[[du_dx, du_dy], [dv_dx, dv_dy]]`, given
+    /// in f64 (as mappings compute it) and stored in f32.
+    #[inline]
+    pub fn from_f64(u: f64, v: f64, jacobian: [[f64; 2]; 2]) -> Self {
+        Self {
+            u: u as f32,
+            v: v as f32,
+            du_dx: jacobian[0][0] as f32,
+            du_dy: jacobian[0][1] as f32,
+            dv_dx: jacobian[1][0] as f32,
+            dv_dy: jacobian[1][1] as f32,
+        }
+    }
+
+    /// The footprint of an identity (1:1) mapping at `(u, v)`.
+    pub fn identity(u: f32, v: f32) -> Self {
+        Self { u, v, du_dx: 1.0, dv_dx: 0.0, du_dy: 0.0, dv_dy: 1.0 }
+    }
+
+    /// The Jacobian determinant: texels of texture area per pixel of screen area (signed).
+    #[inline]
+    pub fn det(&self) -> f32 {
+        self.du_dx * self.dv_dy - self.du_dy * self.dv_dx
+    }
+
+    /// True when every field is finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        [self.u, self.v, self.du_dx, self.dv_dx, self.du_dy, self.dv_dy].iter().all(|c| c.is_finite())
+    }
+}
+
+/// A map from screen space to texture space (the direction screen-order scanning needs).
+///
+/// Implementations are total: points with no pre-image (behind the eye, past the horizon,
+/// outside a patch or triangle) give `None`, never a panic or a non-finite footprint.
+pub trait Mapping: Sync {
+    /// The texture point under screen point `(x, y)` (see the module's conventions).
+    fn texture_point(&self, x: f64, y: f64) -> Option<DVec2>;
+
+    /// The footprint at screen point `(x, y)`: [`Mapping::texture_point`] plus the exact
+    /// analytic Jacobian there.
+    fn footprint(&self, x: f64, y: f64) -> Option<Footprint>;
+
+    /// Footprints of the centres of pixels `(x0 + k, y)` for `k in 0..out.len()`.
+    ///
+    /// The default calls [`Mapping::footprint`] per pixel; mappings with a cheaper incremental
+    /// form (the survey's 3 adds + 2 divides for a homography) override it, re-seeding at the
+    /// start of every row so rows are independent and results do not depend on threading.
+    fn row_footprints(&self, x0: u32, y: u32, out: &mut [Option<Footprint>]) {
+        let yc = f64::from(y) + 0.5;
+        for (k, slot) in out.iter_mut().enumerate() {
+            *slot = self.footprint(f64::from(x0) + k as f64 + 0.5, yc);
+        }
+    }
+}
+
+impl<M: Mapping + ?Sized> Mapping for &M {
+    fn texture_point(&self, x: f64, y: f64) -> Option<DVec2> {
+        (**self).texture_point(x, y)
+    }
+    fn footprint(&self, x: f64, y: f64) -> Option<Footprint> {
+        (**self).footprint(x, y)
+    }
+    fn row_footprints(&self, x0: u32, y: u32, out: &mut [Option<Footprint>]) {
+        (**self).row_footprints(x0, y, out)
+    }
+}
