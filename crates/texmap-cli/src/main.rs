@@ -1,1 +1,54 @@
-fn main(){}
+//! `texmap`: warp images with the survey's filters, and compare the filters.
+//!
+//! The CLI only parses, converts and reports; every algorithm lives in the `texmap` crate.
+//! Errors print one line, `texmap: error: ...`, naming the argument and the reason, and exit
+//! with status 2 having written nothing.
+
+mod compare;
+mod parse;
+mod warp;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Alias-free texture mapping and image warping (Heckbert's survey of texture mapping).
+#[derive(Debug, Parser)]
+#[command(name = "texmap", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Warp an image by a perspective map (a quad or an OpenCV-style homography).
+    Warp(warp::Args),
+    /// Render the survey's figure-5 scene with every filter: a labelled sheet and a table.
+    Compare(compare::Args),
+    /// List the filters, one line each.
+    Filters,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Warp(args) => warp::run(&args),
+        Command::Compare(args) => compare::run(&args),
+        Command::Filters => {
+            for info in texmap::filter::REGISTRY {
+                println!("{:<14} {}", info.name, info.summary);
+            }
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // One line: the context chain joined, no backtrace.
+            let msg = err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ");
+            eprintln!("texmap: error: {}", msg.replace('\n', " "));
+            ExitCode::from(2)
+        }
+    }
+}

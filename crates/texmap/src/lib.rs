@@ -17,12 +17,15 @@
 //! derivatives; filtering in linear light with premultiplied alpha.
 
 pub mod color;
+pub mod compare;
 pub mod error;
 pub mod filter;
 pub mod io;
 pub mod mapping;
 pub mod probe;
+pub mod report;
 pub mod scan;
+pub mod scene;
 pub mod texture;
 
 pub use crate::error::{Error, Result};

@@ -8,15 +8,15 @@
 //! - Derivatives are *full* pixel-to-pixel derivatives: `du_dx` is the change of `u` for a
 //!   step of one whole pixel in `x` (not a half pixel as some systems use).
 
-// mod affine;
-// mod bilinear_patch;
-// mod homography;
-// mod triangle;
+mod affine;
+mod bilinear_patch;
+mod homography;
+mod triangle;
 
-// pub use self::affine::Affine;
-// pub use self::bilinear_patch::{BilinearMapping, BilinearPatch};
-// pub use self::homography::Homography;
-// pub use self::triangle::Triangle;
+pub use self::affine::Affine;
+pub use self::bilinear_patch::{BilinearMapping, BilinearPatch};
+pub use self::homography::{validate_quad, Homography};
+pub use self::triangle::Triangle;
 
 use glam::DVec2;
 

@@ -138,7 +138,10 @@ pub fn check_size(name: &str, width: u32, height: u32) -> Result<usize> {
         return Err(Error::invalid(name, format!("{width}×{height} is empty; each side must be at least 1")));
     }
     if width > MAX_SIDE || height > MAX_SIDE {
-        return Err(Error::invalid(name, format!("{width}×{height} exceeds the limit of {MAX_SIDE} per side")));
+        return Err(Error::invalid(
+            name,
+            format!("{width}×{height} exceeds the limit of {MAX_SIDE} per side"),
+        ));
     }
     let n = u64::from(width) * u64::from(height);
     if n > MAX_TEXELS {

@@ -17,12 +17,16 @@ use crate::probe::Probe;
 pub struct Texture {
     image: Image,
     wrap: WrapMode,
+    s: Axis,
+    t: Axis,
 }
 
 impl Texture {
     /// A texture over `image` with `wrap`.
     pub fn new(image: Image, wrap: WrapMode) -> Self {
-        Self { image, wrap }
+        let s = Axis::new(wrap.s, image.width());
+        let t = Axis::new(wrap.t, image.height());
+        Self { image, wrap, s, t }
     }
 
     /// The texels.
@@ -53,7 +57,7 @@ impl Texture {
     #[inline(always)]
     pub fn fetch<P: Probe>(&self, i: i32, j: i32, probe: &mut P) -> Rgba {
         probe.texel_reads(1);
-        match (self.wrap.s.resolve(i, self.image.width()), self.wrap.t.resolve(j, self.image.height())) {
+        match (self.s.resolve(i), self.t.resolve(j)) {
             (Some(i), Some(j)) => self.image.get(i, j),
             _ => self.wrap.border,
         }
@@ -72,7 +76,72 @@ impl Texture {
             let t = self.image.texels();
             return [t[k], t[k + 1], t[k + w], t[k + w + 1]];
         }
-        [self.fetch(i, j, probe), self.fetch(i + 1, j, probe), self.fetch(i, j + 1, probe), self.fetch(i + 1, j + 1, probe)]
+        // Near or past an edge: resolve each of the two columns and rows once.
+        probe.texel_reads(4);
+        let (i0, i1) = (self.s.resolve(i), self.s.resolve(i.saturating_add(1)));
+        let (j0, j1) = (self.t.resolve(j), self.t.resolve(j.saturating_add(1)));
+        let at = |i: Option<u32>, j: Option<u32>| match (i, j) {
+            (Some(i), Some(j)) => self.image.get(i, j),
+            _ => self.wrap.border,
+        };
+        [at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1)]
+    }
+}
+
+/// One axis's wrap mode with what makes it fast: integer division is the costliest step of a
+/// texel read on a tiled plane, so the modulus uses Lemire's multiply-shift `fastmod`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Axis {
+    wrap: Wrap,
+    size: u32,
+    /// The period: `size` for repeat, `2·size` for mirror (1 otherwise, unused).
+    period: u32,
+    /// `⌈2^64 / period⌉`, the fastmod multiplier.
+    magic: u64,
+    /// A multiple of `period` of at least 2^30, so `i + bias` is non-negative for the
+    /// indices the fast path takes (|i| ≤ 2^30).
+    bias: u32,
+}
+
+impl Axis {
+    fn new(wrap: Wrap, size: u32) -> Self {
+        let period = match wrap {
+            Wrap::Repeat => size,
+            Wrap::Mirror => 2 * size,
+            Wrap::Clamp | Wrap::Border => 1,
+        };
+        let magic = (u64::MAX / u64::from(period)).wrapping_add(1);
+        let bias = (1u32 << 30).div_ceil(period) * period;
+        Self { wrap, size, period, magic, bias }
+    }
+
+    /// `a mod period` for any u32 `a` (Lemire, Kaser & Kurz 2019).
+    #[inline(always)]
+    fn fastmod(&self, a: u32) -> u32 {
+        let low = self.magic.wrapping_mul(u64::from(a));
+        ((u128::from(low) * u128::from(self.period)) >> 64) as u32
+    }
+
+    /// As [`Wrap::resolve`], faster.
+    #[inline(always)]
+    fn resolve(&self, i: i32) -> Option<u32> {
+        if (i as u32) < self.size {
+            return Some(i as u32);
+        }
+        const FAST: i32 = 1 << 30;
+        if !(-FAST..=FAST).contains(&i) {
+            return self.wrap.resolve(i, self.size);
+        }
+        let reduced = || self.fastmod((i as u32).wrapping_add(self.bias));
+        match self.wrap {
+            Wrap::Repeat => Some(reduced()),
+            Wrap::Mirror => {
+                let k = reduced();
+                Some(if k < self.size { k } else { self.period - 1 - k })
+            }
+            Wrap::Clamp => Some(if i < 0 { 0 } else { self.size - 1 }),
+            Wrap::Border => None,
+        }
     }
 }
 
@@ -94,6 +163,21 @@ mod tests {
     }
 
     #[test]
+    fn fast_axis_resolution_equals_the_definition() {
+        for wrap in Wrap::ALL {
+            for size in [1, 2, 3, 7, 64, 1000, 2048, 65_535] {
+                let axis = Axis::new(wrap, size);
+                let probes = (-5000..5000)
+                    .chain([-(1 << 30), (1 << 30), (1 << 30) + 1, -(1 << 30) - 1, i32::MIN, i32::MAX])
+                    .chain((0..2000).map(|k| k * 536_870 - 536_870_000));
+                for i in probes {
+                    assert_eq!(axis.resolve(i), wrap.resolve(i, size), "{wrap} size {size} index {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn fetch_2x2_equals_four_fetches_everywhere() {
         let img = Image::from_fn(4, 3, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
         for wrap in Wrap::ALL {
@@ -103,7 +187,12 @@ mod tests {
                     let mut p = CountingProbe::new();
                     let q = tex.fetch_2x2(i, j, &mut p);
                     let mut n = crate::probe::NoProbe;
-                    let r = [tex.fetch(i, j, &mut n), tex.fetch(i + 1, j, &mut n), tex.fetch(i, j + 1, &mut n), tex.fetch(i + 1, j + 1, &mut n)];
+                    let r = [
+                        tex.fetch(i, j, &mut n),
+                        tex.fetch(i + 1, j, &mut n),
+                        tex.fetch(i, j + 1, &mut n),
+                        tex.fetch(i + 1, j + 1, &mut n),
+                    ];
                     assert_eq!(q, r, "wrap {wrap} at ({i},{j})");
                     assert_eq!(p.pending_texel_reads(), 4);
                 }

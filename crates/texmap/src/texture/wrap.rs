@@ -71,7 +71,10 @@ impl FromStr for Wrap {
 
     fn from_str(s: &str) -> Result<Self, Error> {
         Wrap::ALL.into_iter().find(|w| w.name() == s).ok_or_else(|| {
-            Error::invalid("wrap", format!("unknown wrap mode {s:?}; valid modes: repeat, clamp, mirror, border"))
+            Error::invalid(
+                "wrap",
+                format!("unknown wrap mode {s:?}; valid modes: repeat, clamp, mirror, border"),
+            )
         })
     }
 }
@@ -140,7 +143,8 @@ mod tests {
     #[test]
     fn resolve_matches_the_definitions() {
         let n = 3;
-        let got = |w: Wrap| (-7..10).map(|i| w.resolve(i, n).map(|k| k as i32).unwrap_or(-1)).collect::<Vec<_>>();
+        let got =
+            |w: Wrap| (-7..10).map(|i| w.resolve(i, n).map(|k| k as i32).unwrap_or(-1)).collect::<Vec<_>>();
         // indices -7..=9
         assert_eq!(got(Wrap::Repeat), [2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0]);
         assert_eq!(got(Wrap::Clamp), [0, 0, 0, 0, 0, 0, 0, 0, 1, 2, 2, 2, 2, 2, 2, 2, 2]);
