@@ -16,14 +16,15 @@ use crate::parse;
 /// Arguments of `texmap compare`.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
-    /// Directory for the sheet (figure5.png) and the table (report.md); created if missing.
+    /// Directory for the sheet (figure5.png), the table (report.md) and the scene's geometry
+    /// (scene.json); created if missing.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Screen size WxH (default 1024x768; 256x192 with --quick).
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// Comma-separated filters to run (default: all).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = parse::filter)]
     pub filters: Option<Vec<FilterKind>>,
     /// Timed renders per filter; the median is reported.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
@@ -59,7 +60,20 @@ pub fn run(args: &Args) -> Result<()> {
     io::write_image(&sheet_path, &sheet, &sheet_options)?;
     let report_path = args.out.join("report.md");
     std::fs::write(&report_path, &table).with_context(|| format!("{}", report_path.display()))?;
+    // The scene's geometry, so peer benchmarks can render exactly the same view.
+    let scene_path = args.out.join("scene.json");
+    let rows = scene.mapping.rows().map(|r| format!("[{:?}, {:?}, {:?}]", r[0], r[1], r[2])).join(", ");
+    let json = format!(
+        "{{\"name\": \"{}\", \"width\": {}, \"height\": {}, \"texture_width\": {}, \"texture_height\": {}, \"wrap\": \"{}\", \"texture_from_screen\": [{rows}], \"convention\": \"pixel centres at +0.5\"}}\n",
+        scene.name,
+        scene.width,
+        scene.height,
+        scene.texture.width(),
+        scene.texture.height(),
+        scene.texture.wrap(),
+    );
+    std::fs::write(&scene_path, json).with_context(|| format!("{}", scene_path.display()))?;
     print!("{table}");
-    println!("\nwrote {} and {}", sheet_path.display(), report_path.display());
+    println!("\nwrote {}, {} and {}", sheet_path.display(), report_path.display(), scene_path.display());
     Ok(())
 }

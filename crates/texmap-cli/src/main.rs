@@ -23,7 +23,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Warp an image by a perspective map (a quad or an OpenCV-style homography).
-    Warp(warp::Args),
+    Warp(Box<warp::Args>),
     /// Render the survey's figure-5 scene with every filter: a labelled sheet and a table.
     Compare(compare::Args),
     /// List the filters, one line each.
@@ -31,7 +31,26 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) if !err.use_stderr() => {
+            // --help and --version: print as clap formats them.
+            let _ = err.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(err) if err.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // Bare `texmap`: the help, on stderr, as a usage error.
+            let _ = err.print();
+            return ExitCode::from(2);
+        }
+        Err(err) => {
+            // clap's first paragraph names the argument and the reason; usage hints follow.
+            let text = err.render().to_string();
+            let message: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
+            eprintln!("texmap: {}", message.join(" "));
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Warp(args) => warp::run(&args),
         Command::Compare(args) => compare::run(&args),

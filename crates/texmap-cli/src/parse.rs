@@ -1,9 +1,11 @@
 //! Parsers for the CLI's values; each error names what is wrong (clap adds the flag).
 
+use texmap::filter::FilterKind;
 use texmap::mapping::Homography;
 use texmap::texture::MAX_SIDE;
+use texmap::WrapMode;
 
-/// A `WxH` size, each side in 1..=65535.
+/// A `WxH` size, each side in 1..=65535 and the area within texmap's limit.
 pub fn size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not of the form WxH"))?;
     let side = |t: &str, which: &str| -> Result<u32, String> {
@@ -13,7 +15,9 @@ pub fn size(s: &str) -> Result<(u32, u32), String> {
         }
         Ok(n as u32)
     };
-    Ok((side(w, "width")?, side(h, "height")?))
+    let (w, h) = (side(w, "width")?, side(h, "height")?);
+    texmap::texture::check_size("size", w, h).map_err(|e| strip_name(&e.to_string()))?;
+    Ok((w, h))
 }
 
 /// Comma-separated finite numbers, exactly `n` of them (or between `min` and `n`).
@@ -64,6 +68,16 @@ pub fn border(s: &str) -> Result<[f64; 4], String> {
         return Err(format!("component {bad} is outside 0..=1"));
     }
     Ok([v[0], v[1], v[2], v.get(3).copied().unwrap_or(1.0)])
+}
+
+/// A filter name (the valid ones are listed on error).
+pub fn filter(s: &str) -> Result<FilterKind, String> {
+    s.parse().map_err(|e: texmap::Error| strip_name(&e.to_string()))
+}
+
+/// A wrap mode, `MODE` or `MODE_S,MODE_T`.
+pub fn wrap(s: &str) -> Result<WrapMode, String> {
+    s.parse().map_err(|e: texmap::Error| strip_name(&e.to_string()))
 }
 
 /// Drop a library message's leading `name: ` (clap names the flag instead).

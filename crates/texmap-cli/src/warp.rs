@@ -36,10 +36,10 @@ pub struct Args {
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// Filter (see `texmap filters`).
-    #[arg(long, default_value = "bilinear")]
+    #[arg(long, default_value = "bilinear", value_parser = parse::filter)]
     pub filter: FilterKind,
     /// Wrap mode for texels outside the input: repeat, clamp, mirror, border, or S,T.
-    #[arg(long, default_value = "border")]
+    #[arg(long, default_value = "border", value_parser = parse::wrap)]
     pub wrap: WrapMode,
     /// Border colour R,G,B[,A] in 0..=1, in the output's encoding (sRGB for 8/16-bit files
     /// unless --linear), straight alpha; also fills pixels with no pre-image.

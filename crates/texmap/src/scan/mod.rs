@@ -5,4 +5,4 @@
 
 pub mod screen;
 
-pub use self::screen::{warp, warp_counted, Target};
+pub use self::screen::{scan, warp, warp_counted, Target};

@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""Side-by-side speed: texmap's screen-order warp beside cv2.warpPerspective, same machine, same run.
+
+Renders the survey's figure-5 view (2048² float32 checkerboard, 16-texel checks, repeating, to
+1024×768) with texmap (`texmap compare`, median of --repeats renders) and with OpenCV
+(INTER_NEAREST beside `point`, INTER_LINEAR beside `bilinear`; BORDER_WRAP for the repeat), and
+prints throughput and the ratio. OpenCV aliases on this view; the figure is about speed only.
+
+Needs numpy and opencv-python-headless (pip install -r bench/requirements.txt).
+Run from the repository root: python3 bench/peers.py [--repeats 15]
+"""
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+import cv2
+import numpy as np
+
+
+def texmap_times(binary, repeats, out):
+    subprocess.run(
+        [binary, "compare", "--filters", "point,bilinear", "--repeats", str(repeats), "--out", out],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    table = open(os.path.join(out, "report.md")).read()
+    times = {m.group(1): float(m.group(2)) / 1e3 for m in re.finditer(r"^\| (\S+) \| ([\d.]+) \|", table, re.M)}
+    scene = json.load(open(os.path.join(out, "scene.json")))
+    return times, scene
+
+
+def opencv_time(texture, m_cv, size, flags, repeats):
+    times = []
+    for _ in range(repeats + 1):
+        t = time.perf_counter()
+        cv2.warpPerspective(texture, m_cv, size, flags=flags | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_WRAP)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times[1:]))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--binary", default="target/release/texmap")
+    args = ap.parse_args()
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
+    with tempfile.TemporaryDirectory() as out:
+        times, scene = texmap_times(args.binary, args.repeats, out)
+    n = scene["texture_width"]
+    i = np.arange(n) // 16
+    board = ((i[None, :] + i[:, None]) % 2).astype(np.float32)
+    texture = np.ascontiguousarray(np.repeat(board[:, :, None], 3, axis=2))
+    h = np.array(scene["texture_from_screen"], dtype=np.float64)
+    # texmap puts pixel centres at +0.5, OpenCV at integers: M_cv = T(-1/2) H T(+1/2).
+    shift = lambda d: np.array([[1, 0, d], [0, 1, d], [0, 0, 1]], dtype=np.float64)
+    m_cv = shift(-0.5) @ h @ shift(0.5)
+    size = (scene["width"], scene["height"])
+    mpix = size[0] * size[1] / 1e6
+    print(f"figure-5 view, {size[0]}x{size[1]} from {n}² float32; cv2 {cv2.__version__}, "
+          f"{cv2.getNumThreads()} OpenCV threads, {os.cpu_count()} cores")
+    print(f"{'texmap filter':<14} {'Mpix/s':>8}   {'OpenCV':<15} {'Mpix/s':>8}   texmap/OpenCV")
+    for name, flag, label in [("point", cv2.INTER_NEAREST, "INTER_NEAREST"), ("bilinear", cv2.INTER_LINEAR, "INTER_LINEAR")]:
+        cv = opencv_time(texture, m_cv, size, flag, args.repeats)
+        tm = times[name]
+        print(f"{name:<14} {mpix / tm:8.1f}   {label:<15} {mpix / cv:8.1f}   {cv / tm:.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
