@@ -384,9 +384,10 @@ impl Mapping for Homography {
 }
 
 /// The footprint from homogeneous texture coordinates `(U, V, W)` (ALGORITHMS.md §1.6).
-#[inline]
+#[inline(always)]
 fn footprint_at(m: &[[f64; 3]; 3], big_u: f64, big_v: f64, big_w: f64) -> Option<Footprint> {
-    if big_w.is_nan() || big_w <= 0.0 {
+    // `!(W > 0)` also catches NaN.
+    if !(big_w > 0.0) {
         return None;
     }
     let r = 1.0 / big_w;
@@ -395,8 +396,10 @@ fn footprint_at(m: &[[f64; 3]; 3], big_u: f64, big_v: f64, big_w: f64) -> Option
         [(m[0][0] - m[2][0] * u) * r, (m[0][1] - m[2][1] * u) * r],
         [(m[1][0] - m[2][0] * v) * r, (m[1][1] - m[2][1] * v) * r],
     ];
-    let f = Footprint::from_f64(u, v, j);
-    f.is_finite().then_some(f)
+    // One test for all six: the f64 sum of magnitudes is below f32::MAX only if every value is
+    // finite and fits f32 (a NaN or infinity makes the sum NaN or infinite).
+    let size = u.abs() + v.abs() + j[0][0].abs() + j[0][1].abs() + j[1][0].abs() + j[1][1].abs();
+    (size < f64::from(f32::MAX)).then(|| Footprint::from_f64(u, v, j))
 }
 
 // --- Closed-form constructors --------------------------------------------------------------

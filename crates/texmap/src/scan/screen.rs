@@ -5,13 +5,15 @@
 //! filter turns it into a colour. Rows are independent and run in parallel with rayon; each
 //! pixel depends only on its own coordinates, so the output is identical for any thread count.
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::filter::{AnyFilter, Filter, FilterVisitor, Pixel};
 use crate::mapping::{Footprint, Mapping};
 use crate::probe::{CountingProbe, NoProbe, Probe};
-use crate::texture::{Image, Rgba};
+use crate::texture::{check_size, Image, Rgba};
 
 /// The destination of a warp.
 #[derive(Clone, Copy)]
@@ -111,10 +113,12 @@ where
     M: Mapping,
     P: Probe + Default + Send,
 {
-    let mut image = Image::new(target.width, target.height, target.border)?;
+    let n = check_size("size", target.width, target.height)?;
     let width = target.width as usize;
-    let total = image
-        .texels_mut()
+    // The output is written straight into uninitialised memory by the workers: no serial fill
+    // pass, and each page is first touched by the thread that computes it.
+    let mut texels: Vec<Rgba> = Vec::with_capacity(n);
+    let total = texels.spare_capacity_mut()[..n]
         .par_chunks_mut(width * ROWS_PER_TASK)
         .enumerate()
         .fold(
@@ -122,7 +126,7 @@ where
             |(mut footprints, mut probe), (task, rows)| {
                 for (k, row) in rows.chunks_mut(width).enumerate() {
                     let y = (task * ROWS_PER_TASK + k) as u32;
-                    scan_row(filter, mapping, y, row, &mut footprints, &mut probe);
+                    scan_row(filter, mapping, y, target.border, row, &mut footprints, &mut probe);
                 }
                 if let Some(progress) = target.progress {
                     progress((rows.len() / width) as u32);
@@ -135,25 +139,35 @@ where
             a.merge(&b);
             a
         });
-    Ok((image, total))
+    // SAFETY: the chunks cover all `n` slots and `scan_row` writes every slot of its row
+    // (a filtered value or the border), so the first `n` elements are initialised.
+    unsafe { texels.set_len(n) };
+    Ok((Image::from_texels(target.width, target.height, texels)?, total))
 }
 
-/// One destination row: footprints for the whole row, then one lookup per pixel.
+/// One destination row: footprints for the whole row, then one lookup per pixel. Writes
+/// every slot of `row`.
 #[inline]
 fn scan_row<F: Filter, M: Mapping, P: Probe>(
     filter: &F,
     mapping: &M,
     y: u32,
-    row: &mut [Rgba],
+    border: Rgba,
+    row: &mut [MaybeUninit<Rgba>],
     footprints: &mut [Option<Footprint>],
     probe: &mut P,
 ) {
     mapping.row_footprints(0, y, footprints);
     for (x, (out, fp)) in row.iter_mut().zip(footprints.iter()).enumerate() {
-        if let Some(fp) = fp {
-            let pixel = Pixel { x: x as u32, y, mapping };
-            *out = filter.sample(fp, &pixel, probe);
-            probe.end_lookup();
-        }
+        let value = match fp {
+            Some(fp) => {
+                let pixel = Pixel { x: x as u32, y, mapping };
+                let value = filter.sample(fp, &pixel, probe);
+                probe.end_lookup();
+                value
+            }
+            None => border,
+        };
+        out.write(value);
     }
 }

@@ -68,16 +68,19 @@ impl Texture {
     /// for blocks inside the texture.
     #[inline(always)]
     pub fn fetch_2x2<P: Probe>(&self, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
+        probe.texel_reads(4);
+        // Reduce periodic axes first, so a tiled texture takes the fast path away from the
+        // origin too; every wrap mode is periodic with the reduction's period, so the slow path
+        // may resolve the reduced indices.
+        let (i, j) = (self.s.reduce(i), self.t.reduce(j));
         let (w, h) = (self.image.width(), self.image.height());
-        if i >= 0 && j >= 0 && (i as u32) < w - 1 && (j as u32) < h - 1 {
-            probe.texel_reads(4);
+        if (i as u32) < w - 1 && (j as u32) < h - 1 {
             let w = w as usize;
             let k = j as usize * w + i as usize;
             let t = self.image.texels();
             return [t[k], t[k + 1], t[k + w], t[k + w + 1]];
         }
         // Near or past an edge: resolve each of the two columns and rows once.
-        probe.texel_reads(4);
         let (i0, i1) = (self.s.resolve(i), self.s.resolve(i.saturating_add(1)));
         let (j0, j1) = (self.t.resolve(j), self.t.resolve(j.saturating_add(1)));
         let at = |i: Option<u32>, j: Option<u32>| match (i, j) {
@@ -120,6 +123,20 @@ impl Axis {
     fn fastmod(&self, a: u32) -> u32 {
         let low = self.magic.wrapping_mul(u64::from(a));
         ((u128::from(low) * u128::from(self.period)) >> 64) as u32
+    }
+
+    /// `i` moved by a whole number of periods into `[0, period)` for repeat and mirror (which
+    /// does not change what it reads); other modes, and indices beyond the fast range, as they
+    /// are.
+    #[inline(always)]
+    fn reduce(&self, i: i32) -> i32 {
+        const FAST: i32 = 1 << 30;
+        match self.wrap {
+            Wrap::Repeat | Wrap::Mirror if (i as u32) >= self.period && (-FAST..=FAST).contains(&i) => {
+                self.fastmod((i as u32).wrapping_add(self.bias)) as i32
+            }
+            _ => i,
+        }
     }
 
     /// As [`Wrap::resolve`], faster.
@@ -172,6 +189,13 @@ mod tests {
                     .chain((0..2000).map(|k| k * 536_870 - 536_870_000));
                 for i in probes {
                     assert_eq!(axis.resolve(i), wrap.resolve(i, size), "{wrap} size {size} index {i}");
+                    let r = axis.reduce(i);
+                    assert_eq!(wrap.resolve(r, size), wrap.resolve(i, size), "{wrap} size {size} reduce {i}");
+                    assert_eq!(
+                        wrap.resolve(r.saturating_add(1), size),
+                        wrap.resolve(i.saturating_add(1), size),
+                        "{wrap} size {size} reduce {i} + 1"
+                    );
                 }
             }
         }
