@@ -27,7 +27,7 @@ pub struct FilterRun {
     pub render_seconds: f64,
     /// The work counted in one extra, counted render.
     pub probe: CountingProbe,
-    /// Memory of texture plus prefiltered structures, relative to the texture alone.
+    /// Memory of what the filter reads, relative to the texture alone (the survey's MEMORY).
     pub memory_ratio: f64,
     /// Worker threads the renders used.
     pub threads: usize,
@@ -87,7 +87,7 @@ pub fn run(scene: &Scene, options: &Options, on_filter: &dyn Fn(FilterKind)) -> 
                 build_seconds,
                 render_seconds: times[times.len() / 2],
                 probe,
-                memory_ratio: (texture_bytes + filter.extra_memory_bytes() as f64) / texture_bytes,
+                memory_ratio: filter.structure_bytes() as f64 / texture_bytes,
                 threads: rayon::current_num_threads(),
             })
         })

@@ -22,6 +22,7 @@ pub mod error;
 pub mod filter;
 pub mod io;
 pub mod mapping;
+pub mod prefilter;
 pub mod probe;
 pub mod report;
 pub mod scan;

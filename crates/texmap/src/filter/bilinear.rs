@@ -23,6 +23,11 @@ impl<'t> Bilinear<'t> {
         Self { texture }
     }
 
+    /// The texture sampled.
+    pub fn texture(&self) -> &'t Texture {
+        self.texture
+    }
+
     /// The bilinear value at texel coordinate `(u, v)`.
     #[inline(always)]
     pub fn at<P: Probe>(&self, u: f32, v: f32, probe: &mut P) -> Rgba {

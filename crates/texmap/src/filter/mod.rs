@@ -150,10 +150,13 @@ impl AnyFilter<'_> {
         }
     }
 
-    /// Bytes of prefiltered data this filter holds beyond the texture itself.
-    pub fn extra_memory_bytes(&self) -> usize {
+    /// Bytes of the data this filter reads: the texture itself for the direct filters, the
+    /// whole prefiltered structure (which holds its own copy of level 0) for the others. Divided
+    /// by the texture's bytes this is the survey's MEMORY column.
+    pub fn structure_bytes(&self) -> usize {
         match self {
-            AnyFilter::Point(_) | AnyFilter::Bilinear(_) => 0,
+            AnyFilter::Point(f) => f.texture().image().memory_bytes(),
+            AnyFilter::Bilinear(f) => f.texture().image().memory_bytes(),
         }
     }
 

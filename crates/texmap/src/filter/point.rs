@@ -19,6 +19,11 @@ impl<'t> Point<'t> {
     pub fn new(texture: &'t Texture) -> Self {
         Self { texture }
     }
+
+    /// The texture sampled.
+    pub fn texture(&self) -> &'t Texture {
+        self.texture
+    }
 }
 
 impl Filter for Point<'_> {

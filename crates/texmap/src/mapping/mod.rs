@@ -68,6 +68,35 @@ impl Footprint {
         self.du_dx * self.dv_dy - self.du_dy * self.dv_dx
     }
 
+    /// Lengths of the Jacobian's columns `|(du_dx, dv_dx)|` and `|(du_dy, dv_dy)|`: the texel
+    /// lengths of one-pixel steps in `x` and `y` (the sides of the tangent parallelogram).
+    #[inline]
+    pub fn side_lengths(&self) -> (f32, f32) {
+        (self.du_dx.hypot(self.dv_dx), self.du_dy.hypot(self.dv_dy))
+    }
+
+    /// Half-widths `(hu, hv)` of the axis-aligned box around the tangent parallelogram of a
+    /// unit-square pixel: `hu = (|du_dx| + |du_dy|)/2`, `hv = (|dv_dx| + |dv_dy|)/2`
+    /// (ALGORITHMS.md §2.4). Not clamped; callers clamp to their minimum.
+    #[inline]
+    pub fn box_half_widths(&self) -> (f32, f32) {
+        (0.5 * (self.du_dx.abs() + self.du_dy.abs()), 0.5 * (self.dv_dx.abs() + self.dv_dy.abs()))
+    }
+
+    /// Singular values `(major, minor)` of the Jacobian: the semi-axes of the texture ellipse
+    /// that the unit circle in screen space maps to (ALGORITHMS.md §2.2), computed in f64.
+    pub fn singular_values(&self) -> (f32, f32) {
+        let (a, b, c, d) =
+            (f64::from(self.du_dx), f64::from(self.du_dy), f64::from(self.dv_dx), f64::from(self.dv_dy));
+        // Eigenvalues of J Jᵀ = [[a²+b², ac+bd], [ac+bd, c²+d²]].
+        let p = a * a + b * b + c * c + d * d;
+        let det = (a * d - b * c).powi(2);
+        let r = (p * p - 4.0 * det).max(0.0).sqrt();
+        let major = ((p + r) / 2.0).sqrt();
+        let minor = if major > 0.0 { (det.sqrt() / major).max(0.0) } else { 0.0 };
+        (major as f32, minor as f32)
+    }
+
     /// True when every field is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
@@ -97,6 +126,26 @@ pub trait Mapping: Sync {
         for (k, slot) in out.iter_mut().enumerate() {
             *slot = self.footprint(f64::from(x0) + k as f64 + 0.5, yc);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn footprint_measures() {
+        let fp = Footprint { u: 0.0, v: 0.0, du_dx: 3.0, dv_dx: 4.0, du_dy: -1.0, dv_dy: 0.5 };
+        let (sx, sy) = fp.side_lengths();
+        assert!((sx - 5.0).abs() < 1e-6 && (sy - 1.25f32.sqrt()).abs() < 1e-6, "{sx} {sy}");
+        assert_eq!(fp.box_half_widths(), (2.0, 2.25));
+        let (major, minor) = fp.singular_values();
+        // Product = |det J| = |3·0.5 − (−1)·4| = 5.5; sum of squares = ‖J‖_F² = 26.25.
+        assert!((major * minor - 5.5).abs() < 1e-5, "{major} {minor}");
+        assert!((major * major + minor * minor - 26.25).abs() < 1e-4);
+        let rot = Footprint { u: 0.0, v: 0.0, du_dx: 0.6, dv_dx: 0.8, du_dy: -1.6, dv_dy: 1.2 };
+        let (major, minor) = rot.singular_values();
+        assert!((major - 2.0).abs() < 1e-6 && (minor - 1.0).abs() < 1e-6, "{major} {minor}");
     }
 }
 
