@@ -11,6 +11,7 @@
 mod affine;
 mod bilinear_patch;
 mod homography;
+mod solve;
 mod triangle;
 
 pub use self::affine::Affine;
