@@ -1,25 +1,15 @@
 //! Screen-order warping with the `point` and `bilinear` filters: identity, constants,
 //! an independent f64 reference, thread-count independence, horizon handling, costs.
 
+mod common;
+
+use common::{homography_strategy, image_strategy, noise_image};
 use glam::{DVec2, Vec4};
 use proptest::prelude::*;
 use texmap::filter::FilterKind;
 use texmap::mapping::{Affine, Homography, Mapping};
 use texmap::scan::{self, Target};
 use texmap::{Image, Texture, Wrap, WrapMode};
-
-/// A deterministic pseudo-random image (splitmix64), straight colours in [0, 1], opaque.
-fn noise_image(width: u32, height: u32, seed: u64) -> Image {
-    let mut state = seed;
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    };
-    Image::from_fn(width, height, |_, _| Vec4::new(next(), next(), next(), 1.0)).unwrap()
-}
 
 /// A mild perspective view of a texture of size `w × h` onto a `w × h` screen.
 fn perspective(w: f64, h: f64) -> Homography {
@@ -205,27 +195,21 @@ fn zero_and_huge_targets_are_refused() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// For any image, wrap and well-conditioned homography, bilinear output is a convex
-    /// combination of texels: finite and inside the texture's per-channel range.
+    /// combination of texels (and the border): finite and inside their per-channel range.
     #[test]
     fn bilinear_output_stays_within_the_texture_range(
-        (w, h) in (1u32..24, 1u32..24),
-        seed in any::<u64>(),
+        img in image_strategy(),
         wrap in prop::sample::select(Wrap::ALL.to_vec()),
-        m in prop::array::uniform3(prop::array::uniform3(-2.0f64..2.0)),
+        mapping in homography_strategy(),
     ) {
-        // Diagonally dominant rows keep the matrix well conditioned.
-        let mut m = m;
-        for (k, row) in m.iter_mut().enumerate() { row[k] += 6.0 * row[k].signum().max(0.5); }
-        m[2][0] *= 0.01; m[2][1] *= 0.01;
-        let mapping = Homography::from_rows(m).unwrap();
-        let img = noise_image(w, h, seed);
-        let tex = Texture::new(img.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
-        let lo = img.texels().iter().fold(Vec4::splat(0.5), |a, t| a.min(*t));
-        let hi = img.texels().iter().fold(Vec4::splat(0.5), |a, t| a.max(*t));
-        let out = render(&tex, FilterKind::Bilinear, &mapping, 20, 20);
+        let border = Vec4::splat(0.5);
+        let tex = Texture::new(img.clone(), WrapMode::uniform(wrap).with_border(border));
+        let lo = img.texels().iter().fold(border, |a, t| a.min(*t));
+        let hi = img.texels().iter().fold(border, |a, t| a.max(*t));
+        let out = render(&tex, FilterKind::Bilinear, &mapping, 24, 24);
         for t in out.texels() {
             prop_assert!(t.is_finite());
             prop_assert!(t.cmpge(lo - 1e-6).all() && t.cmple(hi + 1e-6).all(), "{t} outside [{lo}, {hi}]");

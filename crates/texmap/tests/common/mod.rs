@@ -3,9 +3,36 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::DVec2;
+use glam::{DVec2, Vec4};
 use proptest::prelude::*;
 use texmap::mapping::{validate_quad, Homography};
+use texmap::Image;
+
+/// A deterministic pseudo-random opaque image (splitmix64): straight colours in [0, 1).
+pub fn noise_image(width: u32, height: u32, seed: u64) -> Image {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    Image::from_fn(width, height, |_, _| Vec4::new(next(), next(), next(), 1.0)).expect("valid size")
+}
+
+/// Random images of 1..=32 texels per side, premultiplied RGBA with alpha in [0, 1] (so
+/// transparent and partly transparent texels occur).
+pub fn image_strategy() -> impl Strategy<Value = Image> {
+    (1u32..=32, 1u32..=32).prop_flat_map(|(w, h)| {
+        prop::collection::vec((0.0f32..=1.0, 0.0f32..=1.0, 0.0f32..=1.0, 0.0f32..=1.0), (w * h) as usize)
+            .prop_map(move |texels| {
+                let texels =
+                    texels.into_iter().map(|(r, g, b, a)| Vec4::new(r * a, g * a, b * a, a)).collect();
+                Image::from_texels(w, h, texels).expect("sizes match")
+            })
+    })
+}
 
 /// Side of the square `[0, DOMAIN]²` over which [`homography_strategy`] is well-conditioned.
 pub const DOMAIN: f64 = 256.0;
