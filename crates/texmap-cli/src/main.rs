@@ -55,9 +55,10 @@ fn main() -> ExitCode {
         Command::Warp(args) => warp::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Filters => {
-            for info in texmap::filter::REGISTRY {
-                println!("{:<14} {}", info.name, info.summary);
+            for kind in texmap::filter::REGISTRY {
+                println!("{:<14} {}", kind.name(), kind.summary());
             }
+            println!("{:<14} any order n in 1..=4 of repeated integration", "repeated-n");
             Ok(())
         }
     };

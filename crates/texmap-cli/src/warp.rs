@@ -8,7 +8,7 @@ use glam::{DVec2, Vec4};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use texmap::color;
-use texmap::filter::FilterKind;
+use texmap::filter::{FilterKind, FilterOptions};
 use texmap::io::{self, ColorEncoding, WriteOptions};
 use texmap::mapping::{validate_quad, Homography};
 use texmap::scan::{self, Target};
@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// Filter (see `texmap filters`).
-    #[arg(long, default_value = "bilinear", value_parser = parse::filter)]
+    #[arg(long, default_value = "trilinear", value_parser = parse::filter)]
     pub filter: FilterKind,
     /// Wrap mode for texels outside the input: repeat, clamp, mirror, border, or S,T.
     #[arg(long, default_value = "border", value_parser = parse::wrap)]
@@ -77,7 +77,15 @@ pub fn run(args: &Args) -> Result<()> {
     let write_options = WriteOptions::like(&info, out_format, encoding);
     let border = border_colour(args.border, &write_options);
     let texture = Texture::new(image, args.wrap.with_border(border));
-    let filter = args.filter.build(&texture)?;
+    // Prefiltered structures of large textures take a while: show their build too.
+    let build_bar = ProgressBar::new(1000);
+    build_bar.set_style(
+        ProgressStyle::with_template(&format!("build {} {{bar:40}} {{percent}}%", args.filter))
+            .expect("valid template"),
+    );
+    let build_progress = |f: f32| build_bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+    let filter = args.filter.build_with(&texture, &FilterOptions::default(), &build_progress)?;
+    build_bar.finish_and_clear();
 
     let bar = ProgressBar::new(u64::from(height));
     bar.set_style(

@@ -146,8 +146,8 @@ fn filters_lists_every_registered_filter() {
     let out = texmap(&["filters"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for info in texmap::filter::REGISTRY {
-        assert!(text.lines().any(|l| l.starts_with(info.name)), "{} missing from:\n{text}", info.name);
+    for kind in texmap::filter::REGISTRY {
+        assert!(text.lines().any(|l| l.starts_with(kind.name())), "{kind} missing from:\n{text}");
     }
 }
 
@@ -158,8 +158,8 @@ fn compare_quick_writes_the_sheet_and_table() {
     let out = texmap(&["compare", "--quick", "--out", out_dir.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let table = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
-    for info in texmap::filter::REGISTRY {
-        assert!(table.contains(&format!("| {} |", info.name)), "{} missing from:\n{table}", info.name);
+    for kind in texmap::filter::REGISTRY {
+        assert!(table.contains(&format!("| {kind} |")), "{kind} missing from:\n{table}");
     }
     let sheet = read(&out_dir.join("figure5.png"));
     assert!(sheet.width() >= 2 * 256 && sheet.height() >= 192);

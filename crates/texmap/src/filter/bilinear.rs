@@ -28,6 +28,11 @@ impl<'t> Bilinear<'t> {
         self.texture
     }
 
+    /// Bytes of what the filter reads: the texture itself.
+    pub fn structure_bytes(&self) -> usize {
+        self.texture.image().memory_bytes()
+    }
+
     /// The bilinear value at texel coordinate `(u, v)`.
     #[inline(always)]
     pub fn at<P: Probe>(&self, u: f32, v: f32, probe: &mut P) -> Rgba {

@@ -9,16 +9,29 @@
 //! themselves in [`REGISTRY`] and in [`AnyFilter`]; the scanner and the CLI need no change.
 
 mod bilinear;
+mod glassner;
+mod mip;
 mod point;
+mod repeated;
+mod ripmap;
+mod sat;
 
 pub use self::bilinear::Bilinear;
+pub use self::glassner::{Glassner, GlassnerOptions};
+pub use self::mip::{LevelMeasure, MipBilinear, MipPoint, NearestLevelOptions, Trilinear, TrilinearOptions};
 pub use self::point::Point;
+pub use self::repeated::{Repeated, RepeatedOptions, WidthRule};
+pub use self::ripmap::{RipExtent, RipMapFilter, RipMapFilterOptions};
+pub use self::sat::{Sat, SatBilinear, SatBilinearOptions, SatOptions};
 
 use std::fmt;
 use std::str::FromStr;
 
+use std::sync::Arc;
+
 use crate::error::{Error, Result};
 use crate::mapping::{Footprint, Mapping};
+use crate::prefilter::{no_progress, Progress, RepeatedIntegral, SummedAreaTable, SummedSquaresTable};
 use crate::probe::Probe;
 use crate::texture::{Rgba, Texture};
 
@@ -58,58 +71,160 @@ pub enum FilterKind {
     Point,
     /// Bilinear interpolation of the four nearest texels.
     Bilinear,
+    /// Point-sampled pyramid (Dungan et al.).
+    MipPoint,
+    /// Bilinear in the nearest pyramid level.
+    MipBilinear,
+    /// Williams' trilinear pyramid.
+    Trilinear,
+    /// The 4-D pyramid of `2^a × 2^b` levels.
+    Ripmap,
+    /// Crow's summed-area table, corners rounded to table entries.
+    Sat,
+    /// The summed-area table interpolated at real-valued corners.
+    SatBilinear,
+    /// Repeated integration of order `n` (`repeated-n`): an order-`n` B-spline over the
+    /// footprint's rectangle. `n` is in `1..=`[`RepeatedIntegral::MAX_ORDER`].
+    Repeated(u8),
+    /// Glassner's variance-adaptive refinement of the summed-area rectangle.
+    Glassner,
 }
 
-/// What the registry says about one filter.
-#[derive(Clone, Copy, Debug)]
-pub struct FilterInfo {
-    /// The filter.
-    pub kind: FilterKind,
-    /// Its lowercase name, as parsed and printed.
-    pub name: &'static str,
-    /// One line for `texmap filters`.
-    pub summary: &'static str,
-}
-
-/// All registered filters, in the order the comparison shows them.
-pub const REGISTRY: &[FilterInfo] = &[
-    FilterInfo {
-        kind: FilterKind::Point,
-        name: "point",
-        summary: "nearest texel; 1 read, no filtering (aliases when minifying, blocky when magnifying)",
-    },
-    FilterInfo {
-        kind: FilterKind::Bilinear,
-        name: "bilinear",
-        summary:
-            "bilinear interpolation of the 4 nearest texels; smooth magnification, aliases when minifying",
-    },
+/// The filters shown by default (`texmap filters`, `texmap compare`), in the survey's order.
+/// Every [`FilterKind`] parses; `repeated-n` for any supported order, beyond the two listed.
+pub const REGISTRY: &[FilterKind] = &[
+    FilterKind::Point,
+    FilterKind::Bilinear,
+    FilterKind::MipPoint,
+    FilterKind::MipBilinear,
+    FilterKind::Trilinear,
+    FilterKind::Ripmap,
+    FilterKind::Sat,
+    FilterKind::SatBilinear,
+    FilterKind::Repeated(2),
+    FilterKind::Repeated(3),
+    FilterKind::Glassner,
 ];
 
-impl FilterKind {
-    /// All registered filters.
-    pub fn all() -> impl Iterator<Item = FilterKind> {
-        REGISTRY.iter().map(|info| info.kind)
-    }
+/// `repeated-n` names for the supported orders (index `n - 1`).
+const REPEATED_NAMES: [&str; RepeatedIntegral::MAX_ORDER as usize] =
+    ["repeated-1", "repeated-2", "repeated-3", "repeated-4"];
 
-    /// The registry entry.
-    pub fn info(self) -> &'static FilterInfo {
-        REGISTRY.iter().find(|info| info.kind == self).expect("every FilterKind is registered")
+/// Options of every filter family, each with the survey's defaults.
+#[derive(Clone, Debug, Default)]
+pub struct FilterOptions {
+    /// `mip-point` and `mip-bilinear`: the pyramid and the level measure.
+    pub nearest_level: NearestLevelOptions,
+    /// `trilinear`: the pyramid and the level measure.
+    pub trilinear: TrilinearOptions,
+    /// `ripmap`: the rip-map and the extent measure.
+    pub ripmap: RipMapFilterOptions,
+    /// `sat`.
+    pub sat: SatOptions,
+    /// `sat-bilinear`.
+    pub sat_bilinear: SatBilinearOptions,
+    /// `repeated-n`: the width rule.
+    pub repeated: RepeatedOptions,
+    /// `glassner`: the variance threshold and the refinement bounds.
+    pub glassner: GlassnerOptions,
+}
+
+impl FilterKind {
+    /// The filters shown by default ([`REGISTRY`]).
+    pub fn all() -> impl Iterator<Item = FilterKind> {
+        REGISTRY.iter().copied()
     }
 
     /// The lowercase name.
     pub fn name(self) -> &'static str {
-        self.info().name
+        match self {
+            FilterKind::Point => "point",
+            FilterKind::Bilinear => "bilinear",
+            FilterKind::MipPoint => "mip-point",
+            FilterKind::MipBilinear => "mip-bilinear",
+            FilterKind::Trilinear => "trilinear",
+            FilterKind::Ripmap => "ripmap",
+            FilterKind::Sat => "sat",
+            FilterKind::SatBilinear => "sat-bilinear",
+            FilterKind::Repeated(n) => {
+                REPEATED_NAMES.get(usize::from(n).wrapping_sub(1)).copied().unwrap_or("repeated-?")
+            }
+            FilterKind::Glassner => "glassner",
+        }
     }
 
-    /// Build the filter for `texture`, making any prefiltered structure it reads.
+    /// One line on the method, its survey reference and its cost.
+    pub fn summary(self) -> &'static str {
+        match self {
+            FilterKind::Point => "nearest texel; 1 read, no filtering (aliases when minifying, blocky when magnifying)",
+            FilterKind::Bilinear => "bilinear interpolation of the 4 nearest texels; smooth magnification, aliases when minifying",
+            FilterKind::MipPoint => "point-sampled pyramid, level from the average diameter (Dungan et al. 1978); 1 read",
+            FilterKind::MipBilinear => "bilinear in the nearest pyramid level; 4 reads",
+            FilterKind::Trilinear => "Williams' trilinear pyramid, level from the longest side (Heckbert 1983); 8 reads, square footprints",
+            FilterKind::Ripmap => "4-D pyramid (rip-map), levels from the u and v extents; 16 reads, axis-aligned rectangles, 4x memory",
+            FilterKind::Sat => "summed-area table box over the bounding rectangle (Crow 1984), corners rounded; 4 reads",
+            FilterKind::SatBilinear => "summed-area table at real-valued corners (exact box); 16 reads",
+            FilterKind::Repeated(2) => "repeated integration, order 2: triangle (B-spline) over the rectangle (Perlin; Heckbert 1986); 9 reads",
+            FilterKind::Repeated(3) => "repeated integration, order 3: quadratic B-spline over the rectangle; 16 reads",
+            FilterKind::Repeated(_) => "repeated integration of order n: order-n B-spline over the rectangle; (n+1)^2 reads",
+            FilterKind::Glassner => "summed-area rectangle refined toward the exact quad where local variance is high (Glassner 1986)",
+        }
+    }
+
+    /// Build the filter for `texture` with default options, making any prefiltered structure
+    /// it reads.
     ///
     /// # Errors
-    /// Whatever building the filter's data structure reports (none for `point`, `bilinear`).
+    /// Whatever building the filter's data structure reports.
     pub fn build(self, texture: &Texture) -> Result<AnyFilter<'_>> {
+        self.build_with(texture, &FilterOptions::default(), no_progress())
+    }
+
+    /// [`FilterKind::build`] with options, reporting the structure's build to `progress`.
+    ///
+    /// # Errors
+    /// Whatever building the filter's data structure reports (an unsupported `repeated`
+    /// order, a texture too large for an exact table, invalid options).
+    pub fn build_with<'t>(
+        self,
+        texture: &'t Texture,
+        options: &FilterOptions,
+        progress: Progress,
+    ) -> Result<AnyFilter<'t>> {
         Ok(match self {
             FilterKind::Point => AnyFilter::Point(Point::new(texture)),
             FilterKind::Bilinear => AnyFilter::Bilinear(Bilinear::new(texture)),
+            FilterKind::MipPoint => {
+                AnyFilter::MipPoint(MipPoint::with_progress(texture, &options.nearest_level, progress)?)
+            }
+            FilterKind::MipBilinear => {
+                AnyFilter::MipBilinear(MipBilinear::with_progress(texture, &options.nearest_level, progress)?)
+            }
+            FilterKind::Trilinear => {
+                AnyFilter::Trilinear(Trilinear::with_progress(texture, &options.trilinear, progress)?)
+            }
+            FilterKind::Ripmap => {
+                AnyFilter::Ripmap(RipMapFilter::with_progress(texture, &options.ripmap, progress)?)
+            }
+            FilterKind::Sat => {
+                let table = Arc::new(SummedAreaTable::build(texture, progress)?);
+                AnyFilter::Sat(Sat::from_table(table, &options.sat)?)
+            }
+            FilterKind::SatBilinear => {
+                let table = Arc::new(SummedAreaTable::build(texture, progress)?);
+                AnyFilter::SatBilinear(SatBilinear::from_table(table, &options.sat_bilinear)?)
+            }
+            FilterKind::Repeated(n) => {
+                let table = Arc::new(RepeatedIntegral::build(texture, u32::from(n), progress)?);
+                AnyFilter::Repeated(Repeated::from_table(table, &options.repeated))
+            }
+            FilterKind::Glassner => {
+                let half = |f: f32| progress(0.5 * f);
+                let sums = Arc::new(SummedAreaTable::build(texture, &half)?);
+                let rest = |f: f32| progress(0.5 + 0.5 * f);
+                let squares = Arc::new(SummedSquaresTable::build(texture, &rest)?);
+                AnyFilter::Glassner(Glassner::from_tables(sums, squares, &options.glassner)?)
+            }
         })
     }
 }
@@ -124,14 +239,26 @@ impl FromStr for FilterKind {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
-        REGISTRY.iter().find(|info| info.name == s).map(|info| info.kind).ok_or_else(|| {
-            let names: Vec<&str> = REGISTRY.iter().map(|info| info.name).collect();
-            Error::invalid("filter", format!("unknown filter {s:?}; valid filters: {}", names.join(", ")))
-        })
+        if let Some(kind) = REGISTRY.iter().copied().find(|k| k.name() == s) {
+            return Ok(kind);
+        }
+        if let Some(n) = REPEATED_NAMES.iter().position(|&name| name == s) {
+            return Ok(FilterKind::Repeated(n as u8 + 1));
+        }
+        let names: Vec<&str> = REGISTRY.iter().map(|k| k.name()).collect();
+        Err(Error::invalid(
+            "filter",
+            format!(
+                "unknown filter {s:?}; valid filters: {} (repeated-n for n in 1..={})",
+                names.join(", "),
+                RepeatedIntegral::MAX_ORDER
+            ),
+        ))
     }
 }
 
-/// A built filter of any kind, borrowing its texture.
+/// A built filter of any kind; the direct filters borrow their texture, the prefiltered ones
+/// own (an `Arc` of) their structure.
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum AnyFilter<'t> {
@@ -139,6 +266,40 @@ pub enum AnyFilter<'t> {
     Point(Point<'t>),
     /// See [`Bilinear`].
     Bilinear(Bilinear<'t>),
+    /// See [`MipPoint`].
+    MipPoint(MipPoint),
+    /// See [`MipBilinear`].
+    MipBilinear(MipBilinear),
+    /// See [`Trilinear`].
+    Trilinear(Trilinear),
+    /// See [`RipMapFilter`].
+    Ripmap(RipMapFilter),
+    /// See [`Sat`].
+    Sat(Sat),
+    /// See [`SatBilinear`].
+    SatBilinear(SatBilinear),
+    /// See [`Repeated`].
+    Repeated(Repeated),
+    /// See [`Glassner`].
+    Glassner(Glassner),
+}
+
+/// `$body` with `$f` bound to the concrete filter inside `$any`.
+macro_rules! with_filter {
+    ($any:expr, $f:ident => $body:expr) => {
+        match $any {
+            AnyFilter::Point($f) => $body,
+            AnyFilter::Bilinear($f) => $body,
+            AnyFilter::MipPoint($f) => $body,
+            AnyFilter::MipBilinear($f) => $body,
+            AnyFilter::Trilinear($f) => $body,
+            AnyFilter::Ripmap($f) => $body,
+            AnyFilter::Sat($f) => $body,
+            AnyFilter::SatBilinear($f) => $body,
+            AnyFilter::Repeated($f) => $body,
+            AnyFilter::Glassner($f) => $body,
+        }
+    };
 }
 
 impl AnyFilter<'_> {
@@ -147,6 +308,14 @@ impl AnyFilter<'_> {
         match self {
             AnyFilter::Point(_) => FilterKind::Point,
             AnyFilter::Bilinear(_) => FilterKind::Bilinear,
+            AnyFilter::MipPoint(_) => FilterKind::MipPoint,
+            AnyFilter::MipBilinear(_) => FilterKind::MipBilinear,
+            AnyFilter::Trilinear(_) => FilterKind::Trilinear,
+            AnyFilter::Ripmap(_) => FilterKind::Ripmap,
+            AnyFilter::Sat(_) => FilterKind::Sat,
+            AnyFilter::SatBilinear(_) => FilterKind::SatBilinear,
+            AnyFilter::Repeated(f) => FilterKind::Repeated(f.order() as u8),
+            AnyFilter::Glassner(_) => FilterKind::Glassner,
         }
     }
 
@@ -154,19 +323,13 @@ impl AnyFilter<'_> {
     /// whole prefiltered structure (which holds its own copy of level 0) for the others. Divided
     /// by the texture's bytes this is the survey's MEMORY column.
     pub fn structure_bytes(&self) -> usize {
-        match self {
-            AnyFilter::Point(f) => f.texture().image().memory_bytes(),
-            AnyFilter::Bilinear(f) => f.texture().image().memory_bytes(),
-        }
+        with_filter!(self, f => f.structure_bytes())
     }
 
     /// Run `visit` with the concrete filter, so generic code (the scanner) is compiled once per
     /// filter rather than matching on the kind at every pixel.
     pub fn visit<V: FilterVisitor>(&self, visit: V) -> V::Output {
-        match self {
-            AnyFilter::Point(f) => visit.visit(f),
-            AnyFilter::Bilinear(f) => visit.visit(f),
-        }
+        with_filter!(self, f => visit.visit(f))
     }
 }
 
@@ -204,8 +367,14 @@ mod tests {
         for kind in FilterKind::all() {
             assert_eq!(kind.to_string().parse::<FilterKind>().unwrap(), kind);
         }
+        for n in 1..=RepeatedIntegral::MAX_ORDER as u8 {
+            let kind = FilterKind::Repeated(n);
+            assert_eq!(kind.to_string().parse::<FilterKind>().unwrap(), kind);
+        }
         let err = "bicubic-magic".parse::<FilterKind>().unwrap_err().to_string();
-        assert!(err.starts_with("filter:") && err.contains("point") && err.contains("bilinear"), "{err}");
+        assert!(err.starts_with("filter:") && err.contains("point") && err.contains("trilinear"), "{err}");
+        assert!("repeated-9".parse::<FilterKind>().is_err());
+        assert!("repeated-0".parse::<FilterKind>().is_err());
     }
 
     #[test]

@@ -24,6 +24,11 @@ impl<'t> Point<'t> {
     pub fn texture(&self) -> &'t Texture {
         self.texture
     }
+
+    /// Bytes of what the filter reads: the texture itself.
+    pub fn structure_bytes(&self) -> usize {
+        self.texture.image().memory_bytes()
+    }
 }
 
 impl Filter for Point<'_> {

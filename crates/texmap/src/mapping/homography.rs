@@ -387,8 +387,8 @@ impl Mapping for Homography {
 /// The footprint from homogeneous texture coordinates `(U, V, W)` (ALGORITHMS.md §1.6).
 #[inline(always)]
 fn footprint_at(m: &[[f64; 3]; 3], big_u: f64, big_v: f64, big_w: f64) -> Option<Footprint> {
-    // `!(W > 0)` also catches NaN.
-    if !(big_w > 0.0) {
+    // Also false for NaN.
+    if big_w.is_nan() || big_w <= 0.0 {
         return None;
     }
     let r = 1.0 / big_w;

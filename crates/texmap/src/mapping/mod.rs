@@ -130,6 +130,18 @@ pub trait Mapping: Sync {
     }
 }
 
+impl<M: Mapping + ?Sized> Mapping for &M {
+    fn texture_point(&self, x: f64, y: f64) -> Option<DVec2> {
+        (**self).texture_point(x, y)
+    }
+    fn footprint(&self, x: f64, y: f64) -> Option<Footprint> {
+        (**self).footprint(x, y)
+    }
+    fn row_footprints(&self, x0: u32, y: u32, out: &mut [Option<Footprint>]) {
+        (**self).row_footprints(x0, y, out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,17 +159,5 @@ mod tests {
         let rot = Footprint { u: 0.0, v: 0.0, du_dx: 0.6, dv_dx: 0.8, du_dy: -1.6, dv_dy: 1.2 };
         let (major, minor) = rot.singular_values();
         assert!((major - 2.0).abs() < 1e-6 && (minor - 1.0).abs() < 1e-6, "{major} {minor}");
-    }
-}
-
-impl<M: Mapping + ?Sized> Mapping for &M {
-    fn texture_point(&self, x: f64, y: f64) -> Option<DVec2> {
-        (**self).texture_point(x, y)
-    }
-    fn footprint(&self, x: f64, y: f64) -> Option<Footprint> {
-        (**self).footprint(x, y)
-    }
-    fn row_footprints(&self, x0: u32, y: u32, out: &mut [Option<Footprint>]) {
-        (**self).row_footprints(x0, y, out)
     }
 }

@@ -69,12 +69,13 @@ impl Texture {
     #[inline(always)]
     pub fn fetch_2x2<P: Probe>(&self, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
         probe.texel_reads(4);
-        // Reduce periodic axes first, so a tiled texture takes the fast path away from the
-        // origin too; every wrap mode is periodic with the reduction's period, so the slow path
-        // may resolve the reduced indices.
-        let (i, j) = (self.s.reduce(i), self.t.reduce(j));
         let (w, h) = (self.image.width(), self.image.height());
-        if (i as u32) < w - 1 && (j as u32) < h - 1 {
+        let inside = |i: i32, j: i32| (i as u32) < w - 1 && (j as u32) < h - 1;
+        // Reduce periodic axes when outside, so a tiled texture takes the fast path away from
+        // the origin too; every wrap mode is periodic with the reduction's period, so the slow
+        // path may resolve the reduced indices.
+        let (i, j) = if inside(i, j) { (i, j) } else { (self.s.reduce(i), self.t.reduce(j)) };
+        if inside(i, j) {
             let w = w as usize;
             let k = j as usize * w + i as usize;
             let t = self.image.texels();
