@@ -2,9 +2,10 @@
 """Side-by-side speed: texmap's screen-order warp beside cv2.warpPerspective, same machine, same run.
 
 Renders the survey's figure-5 view (2048² float32 checkerboard, 16-texel checks, repeating, to
-1024×768) with texmap (`texmap compare`, median of --repeats renders) and with OpenCV
-(INTER_NEAREST beside `point`, INTER_LINEAR beside `bilinear`; BORDER_WRAP for the repeat), and
-prints throughput and the ratio. OpenCV aliases on this view; the figure is about speed only.
+1024×768) with every texmap filter (`texmap compare`, median of --repeats renders) and with
+OpenCV (INTER_NEAREST beside `point`, INTER_LINEAR beside everything else; BORDER_WRAP for the
+repeat), and prints throughput and the ratio. OpenCV aliases on this view; only texmap's
+prefiltered filters do not, so the ratio is the price of anti-aliasing.
 
 Needs numpy and opencv-python-headless (pip install -r bench/requirements.txt).
 Run from the repository root: python3 bench/peers.py [--repeats 15]
@@ -25,12 +26,13 @@ import numpy as np
 
 def texmap_times(binary, repeats, out):
     subprocess.run(
-        [binary, "compare", "--filters", "point,bilinear", "--repeats", str(repeats), "--out", out],
+        [binary, "compare", "--repeats", str(repeats), "--out", out],
         check=True,
         stdout=subprocess.DEVNULL,
     )
     table = open(os.path.join(out, "report.md")).read()
     times = {m.group(1): float(m.group(2)) / 1e3 for m in re.finditer(r"^\| (\S+) \| ([\d.]+) \|", table, re.M)}
+    times = dict(times)  # in the registry's order
     scene = json.load(open(os.path.join(out, "scene.json")))
     return times, scene
 
@@ -46,7 +48,7 @@ def opencv_time(texture, m_cv, size, flags, repeats):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--binary", default="target/release/texmap")
     args = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
@@ -64,11 +66,13 @@ def main():
     mpix = size[0] * size[1] / 1e6
     print(f"figure-5 view, {size[0]}x{size[1]} from {n}² float32; cv2 {cv2.__version__}, "
           f"{cv2.getNumThreads()} OpenCV threads, {os.cpu_count()} cores")
-    print(f"{'texmap filter':<14} {'Mpix/s':>8}   {'OpenCV':<15} {'Mpix/s':>8}   texmap/OpenCV")
-    for name, flag, label in [("point", cv2.INTER_NEAREST, "INTER_NEAREST"), ("bilinear", cv2.INTER_LINEAR, "INTER_LINEAR")]:
-        cv = opencv_time(texture, m_cv, size, flag, args.repeats)
-        tm = times[name]
-        print(f"{name:<14} {mpix / tm:8.1f}   {label:<15} {mpix / cv:8.1f}   {cv / tm:.2f}x")
+    nearest = opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats)
+    linear = opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats)
+    print(f"OpenCV INTER_NEAREST {mpix / nearest:8.1f} Mpix/s, INTER_LINEAR {mpix / linear:8.1f} Mpix/s")
+    print(f"{'texmap filter':<14} {'Mpix/s':>8}   {'vs OpenCV':<15} ratio")
+    for name, tm in times.items():
+        peer, label = (nearest, "INTER_NEAREST") if name == "point" else (linear, "INTER_LINEAR")
+        print(f"{name:<14} {mpix / tm:8.1f}   {label:<15} {peer / tm:.3f}x")
     return 0
 
 

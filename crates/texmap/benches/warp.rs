@@ -1,5 +1,6 @@
-//! Benchmark: the `bilinear` (and `point`) warp of a 2048² texture to 1024×768 in perspective
-//! (the survey's figure-5 view).
+//! Benchmarks of every registered filter on the survey's figure-5 view (a 2048² checkerboard
+//! warped to 1024×768 in perspective): destination pixels per second, `bilinear` among them as
+//! the baseline of the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use texmap::filter::FilterKind;
@@ -11,8 +12,8 @@ fn perspective_warp(c: &mut Criterion) {
     let target = Target::new(scene.width, scene.height).with_border(scene.texture.wrap().border);
     let mut group = c.benchmark_group("figure5_1024x768");
     group.throughput(Throughput::Elements(u64::from(scene.width * scene.height)));
-    group.sample_size(20);
-    for kind in [FilterKind::Point, FilterKind::Bilinear] {
+    group.sample_size(10);
+    for kind in FilterKind::all() {
         let filter = kind.build(&scene.texture).expect("filter builds");
         group.bench_function(kind.name(), |b| {
             b.iter(|| scan::warp(&filter, &scene.mapping, &target).expect("warp"));

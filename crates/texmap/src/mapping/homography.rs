@@ -385,6 +385,9 @@ impl Mapping for Homography {
 }
 
 /// The footprint from homogeneous texture coordinates `(U, V, W)` (ALGORITHMS.md §1.6).
+///
+/// `U, V, W` and the division stay in f64 (positions far from the origin keep their
+/// precision); the Jacobian, which needs only relative accuracy, is formed in f32.
 #[inline(always)]
 fn footprint_at(m: &[[f64; 3]; 3], big_u: f64, big_v: f64, big_w: f64) -> Option<Footprint> {
     // Also false for NaN.
@@ -392,15 +395,17 @@ fn footprint_at(m: &[[f64; 3]; 3], big_u: f64, big_v: f64, big_w: f64) -> Option
         return None;
     }
     let r = 1.0 / big_w;
-    let (u, v) = (big_u * r, big_v * r);
-    let j = [
-        [(m[0][0] - m[2][0] * u) * r, (m[0][1] - m[2][1] * u) * r],
-        [(m[1][0] - m[2][0] * v) * r, (m[1][1] - m[2][1] * v) * r],
-    ];
-    // One test for all six: the f64 sum of magnitudes is below f32::MAX only if every value is
-    // finite and fits f32 (a NaN or infinity makes the sum NaN or infinite).
-    let size = u.abs() + v.abs() + j[0][0].abs() + j[0][1].abs() + j[1][0].abs() + j[1][1].abs();
-    (size < f64::from(f32::MAX)).then(|| Footprint::from_f64(u, v, j))
+    let (u, v) = ((big_u * r) as f32, (big_v * r) as f32);
+    let r = r as f32;
+    let f = Footprint {
+        u,
+        v,
+        du_dx: (m[0][0] as f32 - m[2][0] as f32 * u) * r,
+        du_dy: (m[0][1] as f32 - m[2][1] as f32 * u) * r,
+        dv_dx: (m[1][0] as f32 - m[2][0] as f32 * v) * r,
+        dv_dy: (m[1][1] as f32 - m[2][1] as f32 * v) * r,
+    };
+    f.is_finite().then_some(f)
 }
 
 // --- Closed-form constructors --------------------------------------------------------------
