@@ -59,20 +59,23 @@ pub fn run(args: &Args) -> Result<()> {
     let (src_w, src_h) = (f64::from(image.width()), f64::from(image.height()));
     let (width, height) = args.size.unwrap_or((image.width(), image.height()));
 
-    let screen_from_texture = match (&args.quad, &args.homography) {
+    let (flag, screen_from_texture) = match (&args.quad, &args.homography) {
         (Some(quad), _) => {
             let quad = quad.map(|[x, y]| DVec2::new(x, y));
             validate_quad("--quad", &quad)?;
-            Homography::rect_to_quad(DVec2::ZERO, DVec2::new(src_w, src_h), quad).context("--quad")?
+            (
+                "--quad",
+                Homography::rect_to_quad(DVec2::ZERO, DVec2::new(src_w, src_h), quad).context("--quad")?,
+            )
         }
         (None, Some(h)) => {
             // OpenCV puts pixel centres at integers, texmap at +0.5: shift in, map, shift out.
             let h = Homography::translation(-0.5, -0.5).then(h).then(&Homography::translation(0.5, 0.5));
-            h.with_positive_w_at(DVec2::new(src_w / 2.0, src_h / 2.0)).context("--homography")?
+            ("--homography", orient(h, src_w, src_h)?)
         }
         (None, None) => unreachable!("clap requires --quad or --homography"),
     };
-    let texture_from_screen = screen_from_texture.inverse().context("--homography")?;
+    let texture_from_screen = screen_from_texture.inverse().context(flag)?;
 
     let write_options = WriteOptions::like(&info, out_format, encoding);
     let border = border_colour(args.border, &write_options);
@@ -98,6 +101,25 @@ pub fn run(args: &Args) -> Result<()> {
 
     io::write_image(&args.output, &out, &write_options)?;
     Ok(())
+}
+
+/// `h` scaled by ±1 so that `w > 0` (in front of the eye) on most of the input: the sign of
+/// `w` at its centre and four corners decides, by majority (OpenCV ignores the sign; texmap
+/// gives points behind the eye the border value, so the sign must say where the input is).
+fn orient(h: Homography, width: f64, height: f64) -> Result<Homography> {
+    let points = [(0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    let ws = points.map(|(x, y)| h.apply_homogeneous(DVec2::new(x * width, y * height)).z);
+    let positive = ws.iter().filter(|&&w| w > 0.0).count();
+    let negative = ws.iter().filter(|&&w| w < 0.0).count();
+    if positive == 0 && negative == 0 {
+        anyhow::bail!("--homography: the matrix sends the whole input to infinity (w = 0)");
+    }
+    if positive >= negative {
+        Ok(h)
+    } else {
+        let m = h.rows().map(|row| row.map(|c| -c));
+        Homography::from_rows(m).context("--homography")
+    }
 }
 
 /// The border colour as premultiplied linear RGBA, from straight components in the output's

@@ -46,9 +46,13 @@ fn identity_warps_reproduce_the_input() {
     let dir = tempfile::tempdir().unwrap();
     let input = write_input(dir.path(), "in.png", 40, 30);
     let want = read(&input);
-    for (n, map) in
-        [["--quad", "0,0 40,0 40,30 0,30"], ["--homography", "1,0,0,0,1,0,0,0,1"]].iter().enumerate()
-    {
+    // -I is the same projective map as I (OpenCV ignores the sign of w; texmap orients it).
+    let maps = [
+        ["--quad", "0,0 40,0 40,30 0,30"],
+        ["--homography", "1,0,0,0,1,0,0,0,1"],
+        ["--homography", "-1,0,0,0,-1,0,0,0,-1"],
+    ];
+    for (n, map) in maps.iter().enumerate() {
         for filter in ["point", "bilinear"] {
             let output = dir.path().join(format!("out{n}{filter}.png"));
             let out = texmap(&[
@@ -95,6 +99,17 @@ fn homography_follows_opencv_conventions() {
     }
     // Outside the moved image: the default border, transparent black.
     assert_eq!(dst.get(0, 0), Vec4::ZERO);
+    // A non-singular matrix whose w vanishes at the input's centre (but not on most of it)
+    // is accepted, as OpenCV accepts it.
+    let output3 = dir.path().join("horizon.png");
+    let out = texmap(&[
+        "warp",
+        input.to_str().unwrap(),
+        output3.to_str().unwrap(),
+        "--homography",
+        "1,0,0,0,1,0,-0.1,0,1",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     // A scaling about the origin by 2 in OpenCV's convention maps pixel centre 0 to 0:
     // output pixel (2k) samples input (k) exactly, so point and bilinear agree there.
     let output2 = dir.path().join("scaled.png");

@@ -165,7 +165,7 @@ fn no_half_texel_shift_on_any_size() {
 
 #[test]
 fn lanczos_clamps_negative_ringing() {
-    // A hard edge rings with Lanczos; no level may go negative.
+    // A hard edge (transparent | opaque white) rings with Lanczos; no level may go negative.
     let img = Image::from_fn(64, 64, |i, _| if i < 32 { Vec4::ZERO } else { Vec4::ONE }).unwrap();
     for wrap in Wrap::ALL {
         let pyramid = build(&Texture::new(img.clone(), WrapMode::uniform(wrap)), PyramidKernel::Lanczos3);
@@ -174,6 +174,8 @@ fn lanczos_clamps_negative_ringing() {
                 level.image().texels().iter().all(|t| t.cmpge(Vec4::ZERO).all() && t.is_finite()),
                 "{wrap}"
             );
+            // Alpha is coverage: the opaque side's overshoot must not exceed 1.
+            assert!(level.image().texels().iter().all(|t| t.w <= 1.0), "{wrap}: alpha above 1");
         }
     }
 }

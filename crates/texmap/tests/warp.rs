@@ -27,14 +27,41 @@ fn render(texture: &Texture, kind: FilterKind, mapping: &impl Mapping, w: u32, h
     scan::warp(&filter, mapping, &Target::new(w, h).with_border(texture.wrap().border)).unwrap()
 }
 
+/// Filters that must reproduce the texture bit for bit under a 1:1 map (they read level 0 at
+/// texel centres with zero fractions).
+const EXACT_AT_ONE_TO_ONE: [FilterKind; 6] = [
+    FilterKind::Point,
+    FilterKind::Bilinear,
+    FilterKind::MipPoint,
+    FilterKind::MipBilinear,
+    FilterKind::Trilinear,
+    FilterKind::Ripmap,
+];
+
 #[test]
 fn identity_warp_reproduces_the_image_exactly() {
-    let img = noise_image(37, 23, 1);
+    // High dynamic range: bright texels beside dim ones expose any weight of 1 on a neighbour
+    // (t0 + (t1 − t0)·1 cancels), which [0, 1] noise would hide.
+    let noise = noise_image(37, 23, 1);
+    let img = Image::from_fn(37, 23, |i, j| {
+        let t = noise.get(i, j);
+        if (i + j) % 2 == 0 {
+            Vec4::new(1e6, 2e5, 3e4, 1.0)
+        } else {
+            t * Vec4::new(1e-3, 0.3, 0.7, 1.0)
+        }
+    })
+    .unwrap();
     for wrap in Wrap::ALL {
         let tex = Texture::new(img.clone(), WrapMode::uniform(wrap));
-        for kind in [FilterKind::Point, FilterKind::Bilinear] {
-            assert_eq!(render(&tex, kind, &Homography::IDENTITY, 37, 23), img, "{kind} {wrap} homography");
-            assert_eq!(render(&tex, kind, &Affine::IDENTITY, 37, 23), img, "{kind} {wrap} affine");
+        for kind in EXACT_AT_ONE_TO_ONE {
+            for (how, out) in [
+                ("homography", render(&tex, kind, &Homography::IDENTITY, 37, 23)),
+                ("affine", render(&tex, kind, &Affine::IDENTITY, 37, 23)),
+            ] {
+                let first_difference = out.texels().iter().zip(img.texels()).position(|(a, b)| a != b);
+                assert_eq!(first_difference, None, "{kind} {wrap} {how}: first differing texel (row-major)");
+            }
         }
     }
 }

@@ -276,17 +276,20 @@ impl Periods {
     }
 }
 
-/// Bilinear split of texel coordinates `x` (four lanes): indices `i` of the texel centres at
-/// or below `x − ½` and fractions `a = x − ½ − i` in `[0, 1]`.
+/// Bilinear split of texel coordinates `x` (four lanes): indices `i = ⌊x − ½⌋` of the texel
+/// centres at or below `x − ½` and fractions `a = x − ½ − i` in `[0, 1)`.
 ///
-/// `i` is `⌊x − ½⌋`, or one less (with `a = 1`) when `x − ½` is an integer: the same
-/// interpolated value, to within one rounding of the lerp.
+/// At a texel centre `a` is exactly 0, so the lerps return that texel exactly (a weight of 1
+/// on the right-hand texel would not: `t0 + (t1 − t0)·1` cancels when `|t0| ≫ |t1|`).
 #[inline(always)]
 pub(crate) fn bilinear_split(x: Vec4) -> ([i32; 4], Vec4) {
     let x = x.clamp(Vec4::splat(-LIMIT), Vec4::splat(LIMIT));
-    // round(x − 1) = round((x − ½) − ½).
+    // round(x − 1) = round((x − ½) − ½) is ⌊x − ½⌋, or one less on a tie (then a = 1).
     let r = (x - 1.0) + MAGIC;
-    (magic_ints(r), (x - 0.5) - (r - MAGIC))
+    let a = (x - 0.5) - (r - MAGIC);
+    // Ties: step to the next texel with a = 0. Exact: r holds an integer below 2^22.
+    let tie = a.cmpge(Vec4::ONE);
+    (magic_ints(Vec4::select(tie, r + 1.0, r)), Vec4::select(tie, a - 1.0, a))
 }
 
 /// Indices of the texels containing `x` (four lanes): `⌊x⌋`, or `x − 1` when `x` is an
@@ -297,7 +300,7 @@ pub(crate) fn point_split(x: Vec4) -> [i32; 4] {
 }
 
 /// The bilinear value of a 2×2 block `[t00, t10, t01, t11]` at fractions `(a, b)`, as lerps:
-/// exact at `a, b ∈ {0, 1}` and for constant blocks. Counts 3 multiplies.
+/// exact at `a = b = 0` (see [`bilinear_split`]) and for constant blocks. Counts 3 multiplies.
 #[inline(always)]
 pub(crate) fn bilerp<P: Probe>([t00, t10, t01, t11]: [Rgba; 4], a: f32, b: f32, probe: &mut P) -> Rgba {
     probe.multiplies(3);

@@ -261,11 +261,14 @@ fn pass_v(image: &Image, taps: &Taps, border: Rgba, clamp: bool) -> Result<Image
     })
 }
 
-/// Negative results (ringing of a kernel with negative lobes) clamped to 0 when `clamp`.
+/// Ringing of a kernel with negative lobes clamped when `clamp`: every channel to at least 0,
+/// and alpha, which is coverage, to at most 1 (an opaque edge overshoots). Colour is not
+/// clamped to alpha: premultiplied HDR colour may exceed it.
 #[inline(always)]
 fn finish(value: Rgba, clamp: bool) -> Rgba {
     if clamp {
-        value.max(Rgba::ZERO)
+        let v = value.max(Rgba::ZERO);
+        v.with_w(v.w.min(1.0))
     } else {
         value
     }
