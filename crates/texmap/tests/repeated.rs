@@ -138,7 +138,7 @@ fn max_error(got: Vec4, want: [f64; 4]) -> f64 {
     (0..4).map(|c| (f64::from(got[c]) - want[c]).abs()).fold(0.0, f64::max)
 }
 
-/// Tolerance for texels in [0, 1]: quantization to 2^-24 of the half range (3e-8), the f32
+/// Tolerance for texels in [0, 1]: quantization to at most 2^-24 of the half range (3e-8), the f32
 /// output (6e-8) and the f64 reference's rounding are all far below it.
 const TOLERANCE: f64 = 1e-5;
 
@@ -165,7 +165,8 @@ fn equals_a_direct_f64_bspline_convolution_for_every_wrap_mode() {
 
 #[test]
 fn wide_boxes_beyond_64_bits_are_exact() {
-    // Boxes whose sums need the i128 path: area^n ≥ 2^39 (order 3: area > 8191; order 4: > 861).
+    // Boxes whose sums need the i128 path: 2^b·area^n ≥ 2^63 (b = 53 bits here but for clamp
+    // or border on both axes at orders 3 and 4).
     let img = noise_image(40, 36, 5);
     for mode in wrap_modes() {
         let tex = texture(&img, mode);
@@ -245,7 +246,7 @@ fn a_one_to_one_footprint_reads_the_texel_under_it() {
                 for i in 0..9 {
                     let fp = Footprint::identity(i as f32 + 0.3, j as f32 + 0.8);
                     let got = filter.sample(&fp, &pixel(), &mut NoProbe);
-                    // Quantization only: 2^-25 of the unit range.
+                    // Quantization only: at most 2^-25 of the unit range.
                     assert!(
                         (got - img.get(i, j)).abs().max_element() < 1e-7,
                         "{mode:?} order {order} ({i}, {j})"
@@ -359,7 +360,7 @@ fn extreme_minification_of_a_periodic_texture_returns_its_mean() {
                 let period = |w: Wrap, n: u32| if w == Wrap::Mirror { 2 * n } else { n };
                 assert_eq!((b.w_u, b.w_v), (period(mode.0, 37), period(mode.1, 23)));
                 let got = filter.sample(&fp, &pixel(), &mut NoProbe);
-                // The quantized mean: within 2^-25 of the unit range, plus f32 rounding.
+                // The quantized mean: within at most 2^-25 of the unit range, plus f32 rounding.
                 assert!(
                     (got - mean).abs().max_element() < 1e-7,
                     "{mode:?} order {order} ({u}, {v}): {got} vs {mean}"
@@ -412,6 +413,105 @@ fn non_finite_footprints_give_finite_colours() {
         for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 3e38, -3e38] {
             let fp = Footprint { u: x, v: 2.0, du_dx: x, dv_dx: 1.0, du_dy: 0.0, dv_dy: x };
             assert!(filter.sample(&fp, &pixel(), &mut NoProbe).is_finite(), "order {order} {fp:?}");
+        }
+    }
+}
+
+/// An 8×4 texture whose columns alternate 1e6 and (0.001, 0.3, 0.7, 1), with the small columns
+/// varying by row: far more dynamic range than 24 bits of fixed point.
+fn hdr_image() -> Image {
+    let small = |j: u32| Vec4::new(0.001, 0.3, 0.7, 1.0) * (1.0 + 0.25 * j as f32);
+    Image::from_fn(8, 4, |i, j| if i % 2 == 0 { Vec4::splat(1e6) } else { small(j) }).unwrap()
+}
+
+fn max_relative_error(got: Vec4, want: [f64; 4]) -> f64 {
+    (0..4).map(|c| ((f64::from(got[c]) - want[c]) / want[c]).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn the_fixed_point_takes_the_bits_the_i128_headroom_allows() {
+    let bits = RepeatedIntegral::fixed_point_bits_for;
+    let (clamp, period, mirror) = (RepeatedIntegral::max_box_width, 2048, 4096);
+    // 2048² (the doc's figures): repeat and mirror at orders 2 and 3.
+    for order in [2, 3] {
+        assert_eq!(bits(order, (period, period)), 53);
+        assert_eq!(bits(order, (mirror, mirror)), 53);
+    }
+    assert_eq!(bits(2, (clamp(2), period)), 53);
+    assert_eq!(bits(3, (clamp(3), period)), 41);
+    assert_eq!(bits(3, (clamp(3), mirror)), 38);
+    assert_eq!(bits(2, (clamp(2), clamp(2))), 45);
+    assert_eq!(bits(3, (clamp(3), clamp(3))), 24);
+    assert_eq!(bits(1, (clamp(1), clamp(1))), 53);
+    assert_eq!(bits(4, (clamp(4), clamp(4))), 29);
+    // Every table's widest box sum fits an i128: 2^b·(L_u·L_v)^n < 2^127.
+    for order in 1..=RepeatedIntegral::MAX_ORDER {
+        let widest = clamp(order);
+        for limits in [(widest, widest), (widest, 1), (1, 1), (37, widest), (widest.min(4096), 2048)] {
+            let b = bits(order, limits);
+            let power = (u128::from(limits.0) * u128::from(limits.1)).pow(order);
+            assert!(power.checked_mul(1 << b).is_some_and(|p| p < 1 << 127), "order {order} {limits:?}");
+            assert!((24..=53).contains(&b));
+        }
+    }
+    // The table reports the bits of its limits.
+    for mode in wrap_modes() {
+        for order in 1..=RepeatedIntegral::MAX_ORDER {
+            let table = RepeatedIntegral::build(&texture(&hdr_image(), mode), order, no_progress()).unwrap();
+            assert_eq!(table.fixed_point_bits(), bits(order, table.width_limits()), "{mode:?} {order}");
+        }
+    }
+}
+
+#[test]
+fn high_dynamic_range_texels_keep_their_relative_precision() {
+    // Neighbours 1e6 and 1e-3: 24 bits of fixed point relative to the range gave 0.0005 for
+    // 0.001 (50% off) and 0.30625 for 0.3. With the bits the i128 headroom allows (53 for a
+    // texture this small, but for clamp or border on both axes: 45 at order 2, 24 at order 3,
+    // where boxes up to 2^17 texels wide must fit) the error is 2^-b of the range.
+    let img = hdr_image();
+    for mode in wrap_modes() {
+        let tex = texture(&img, mode);
+        for order in 1..=3 {
+            let filter = Repeated::new(&tex, order, &RepeatedOptions::default()).unwrap();
+            let bits = filter.table().fixed_point_bits();
+            // Quantization: half a step, 2^-(b+1) of the deviation from the offset (at most 2^21
+            // here, the range rounded up to a power of two) and f64 rounding; then f32 output.
+            let quantization = 2f64.powi(21 - bits as i32);
+            let check = |got: Vec4, want: [f64; 4], what: &str| {
+                let err = max_relative_error(got, want);
+                let bound = if bits >= 48 {
+                    1e-5
+                } else {
+                    (0..4).map(|c| quantization / want[c]).fold(0.0, f64::max) + 1e-6
+                };
+                assert!(err < bound, "{mode:?} order {order} ({bits} bits) {what}: {got} vs {want:?}, {err}");
+            };
+            // Identity (1:1) lookups: the texel itself.
+            for j in 0..4 {
+                for i in 0..8 {
+                    let fp = Footprint::identity(i as f32 + 0.5, j as f32 + 0.5);
+                    let want = img.get(i, j).to_array().map(f64::from);
+                    check(filter.sample(&fp, &pixel(), &mut NoProbe), want, &format!("texel ({i}, {j})"));
+                }
+            }
+            // Small boxes, inside and across the edges: along v within a small column (only
+            // small values), and 2×2 boxes mixing both.
+            for (u0, v0) in [(1, 0), (3, 1), (-1, -1), (7, 2), (5, 3), (-3, 2)] {
+                for (w_u, w_v) in [(1, 2), (2, 2), (1, 3), (3, 2)] {
+                    let b = SplineBox { u0, v0, w_u, w_v };
+                    let got = filter.table().spline_mean(&b, &mut NoProbe);
+                    check(got, reference(&tex, order, &b), &format!("{b:?}"));
+                }
+            }
+            if bits >= 48 {
+                // The review's texels: 0.001 and 0.3 to 1e-5.
+                let got = filter.sample(&Footprint::identity(1.5, 0.5), &pixel(), &mut NoProbe);
+                assert!(
+                    (f64::from(got.x) / 0.001 - 1.0).abs() < 1e-5
+                        && (f64::from(got.y) / 0.3 - 1.0).abs() < 1e-5
+                );
+            }
         }
     }
 }

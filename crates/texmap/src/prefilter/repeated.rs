@@ -64,9 +64,11 @@ impl Entry {
 /// Texels are quantized per channel to integers `q = round((f − o)/s)`, with the offset `o` the
 /// channel's mid-range (the border colour when an axis has [`Wrap::Border`], so that the
 /// texture minus it is zero outside) and `s` a power of two chosen from `max |f − o|` so that
-/// `|q| ≤ 2^24`: the quantization error is at most `s/2 < 2^-24·max |f − o|` (6e-8 of the
-/// channel's half range for repeat, clamp and mirror), far below 1e-5 of the texture's range.
-/// A constant texture is stored exactly.
+/// `|q| ≤ 2^b`, with `b` bits of fixed point ([`RepeatedIntegral::fixed_point_bits`]) as many as
+/// the table's i128 headroom allows (see "Precision"): the quantization error is at most
+/// `s/2 ≤ 2^-b·max |f − o|` — `2^-b` of the channel's range relative to its offset — plus the
+/// f64 rounding of `f − o` (`2^-53·|f − o|`, which is why `b ≤ 53`). A constant texture is
+/// stored exactly.
 ///
 /// The table holds `T(x, y) = I_{n,n}(x, y)` for `0 ≤ x ≤ W`, `0 ≤ y ≤ H`: the `n`-fold
 /// exclusive prefix sums of `q` along both axes (`I(0, ·) = I(·, 0) = 0`). Beside it, `n + 2`
@@ -91,18 +93,30 @@ impl Entry {
 /// Every operation (building, the wrap formulas, the weighted sums) is a ring operation on
 /// integers, done in wrapping (mod 2^128) i128 arithmetic. The `n`-th difference of the table
 /// with steps `w_u, w_v` is the `n`-fold box sum `S = Σ K_u(i)·K_v(j)·q(i, j)` of the extended
-/// texture (ALGORITHMS.md §6, principle), an integer with `|S| ≤ 2^24·(w_u·w_v)^n` because the
+/// texture (ALGORITHMS.md §6, principle), an integer with `|S| ≤ 2^b·(w_u·w_v)^n` because the
 /// weights are non-negative and sum to `w_u^n·w_v^n`. So the wrapped result is `S` exactly
-/// whenever `2^24·(w_u·w_v)^n < 2^127`, whatever the texture's size and however large the
+/// whenever `2^b·(w_u·w_v)^n < 2^127`, whatever the texture's size and however large the
 /// intermediate entries grow (they may wrap: the survey's "more than 32 bits" becomes "the
-/// true final sum fits"). [`RepeatedIntegral::max_box_width`] keeps every box inside that
-/// bound: `|S| ≤ 2^64` and `2^104` for orders 1 and 2 (`w ≤ 2^20`), `2^126` for order 3
-/// (`w ≤ 2^17`), `2^120` for order 4 (`w ≤ 2^12`). Box widths are clamped to `1..=` the period
-/// on repeat and mirror axes (a box as wide as the period gives the exact mean, and a texture
-/// whose period exceeds the bound is rejected) and to [`RepeatedIntegral::max_box_width`] on
-/// clamp and border axes. Boxes small enough that `|S| < 2^63` are summed on the low 64 bits
-/// of the entries alone, exact by the same argument (reduction mod 2^64 is a ring
-/// homomorphism).
+/// true final sum fits").
+///
+/// Box widths are clamped to `1..=` the limits `L_u, L_v` ([`RepeatedIntegral::width_limits`]):
+/// the period on repeat and mirror axes (a box as wide as the period gives the exact mean, and a
+/// texture whose period exceeds [`RepeatedIntegral::max_box_width`] is rejected) and
+/// [`RepeatedIntegral::max_box_width`] on clamp and border axes. The table then takes the
+/// largest `b` with `2^b·(L_u·L_v)^n < 2^126` (a bit of margin), capped at 53 (the f64
+/// quantization gains nothing beyond) and at least 24, for which the old bound
+/// `2^24·(L_u·L_v)^n ≤ 2^126 < 2^127` holds for every order since
+/// [`RepeatedIntegral::max_box_width`] was chosen for it. So every box is summed exactly and
+/// the quantization error is `2^-b` of the channel's range. For a 2048² texture: `b = 53` at
+/// orders 2 and 3 with repeat or mirror on both axes (mirror, order 3: `2^53·(4096²)^3 =
+/// 2^125`), and at order 2 with one of them clamp or border; at order 3 with one axis clamp or
+/// border, 41 (the other repeat) or 38 (mirror); with clamp or border on both axes, `b = 45` at
+/// order 2 (`2^45·(2^20·2^20)^2 = 2^125`) and 24 at order 3 (`w ≤ 2^17`: `2^24·2^102 = 2^126`,
+/// the price of boxes that wide; a period bounds the widths, so repeat and mirror get more).
+/// Order 1 always takes 53 bits, order 4 at least 29.
+///
+/// Boxes small enough that `2^b·(w_u·w_v)^n < 2^63` are summed on the low 64 bits of the
+/// entries alone, exact by the same argument (reduction mod 2^64 is a ring homomorphism).
 ///
 /// [`Wrap::Border`]: crate::texture::Wrap::Border
 #[derive(Clone, PartialEq)]
@@ -114,7 +128,9 @@ pub struct RepeatedIntegral {
     axes: [Axis; 2],
     /// The widest box per axis (see "Precision").
     limits: [u32; 2],
-    /// The largest box area `w_u·w_v` whose sum fits an i64 (`2^24·area^n < 2^63`): such
+    /// Bits of fixed point `b`: `|q| ≤ 2^b` (see "Precision").
+    bits: u32,
+    /// The largest box area `w_u·w_v` whose sum fits an i64 (`2^b·area^n < 2^63`): such
     /// boxes are summed in 64-bit arithmetic on the entries' low halves, which is exact for
     /// the same reason (reduction mod 2^64 is a ring homomorphism).
     narrow_area: u64,
@@ -131,13 +147,18 @@ impl RepeatedIntegral {
     /// orders would need wider integers for useful box sizes.
     pub const MAX_ORDER: u32 = axis::MAX_ORDER as u32;
 
-    /// Bits of fixed point per texel: each channel is quantized to an integer `|q| ≤ 2^24`.
-    pub const FIXED_POINT_BITS: u32 = 24;
+    /// The fewest bits of fixed point a table takes (clamp or border on both axes at order 3).
+    pub const MIN_FIXED_POINT_BITS: u32 = 24;
+
+    /// The most bits of fixed point a table takes: the quantization is done in f64, whose
+    /// rounding of `f − o` (2^-53) more bits would not improve on.
+    pub const MAX_FIXED_POINT_BITS: u32 = 53;
 
     /// The widest box (texels per axis) an order-`order` table sums exactly: 2^20 for orders 1
     /// and 2, 2^17 for order 3, 2^12 for order 4.
     ///
-    /// The bound is `2^24·(w_u·w_v)^n < 2^127` (see "Precision" on the type). Orders 1–3 cover
+    /// The bound is `2^24·(w_u·w_v)^n < 2^127` with the fewest fixed-point bits (see
+    /// "Precision" on the type); tables with narrower limits take more bits. Orders 1–3 cover
     /// the period of every texture texmap accepts (a mirrored 65 535-texel axis has period
     /// 131 070 < 2^17); order 4 rejects repeat axes longer than 4096 texels and mirror axes
     /// longer than 2048.
@@ -147,6 +168,19 @@ impl RepeatedIntegral {
             3 => 1 << 17,
             _ => 1 << 12,
         }
+    }
+
+    /// The bits of fixed point `b` of an order-`order` table whose boxes are at most
+    /// `limits = (L_u, L_v)` texels wide: the largest `b` with `2^b·(L_u·L_v)^n < 2^126`, within
+    /// [`RepeatedIntegral::MIN_FIXED_POINT_BITS`]`..=`[`RepeatedIntegral::MAX_FIXED_POINT_BITS`].
+    /// With limits up to [`RepeatedIntegral::max_box_width`], every box sum then fits an i128.
+    pub fn fixed_point_bits_for(order: u32, limits: (u32, u32)) -> u32 {
+        let area = u128::from(limits.0.max(1)) * u128::from(limits.1.max(1));
+        // (L_u·L_v)^n, saturating (only for limits past max_box_width).
+        let power = area.checked_pow(order.max(1)).unwrap_or(u128::MAX);
+        // 2^b·p < 2^126 ⟺ b ≤ 125 − ⌊log2 p⌋ = leading_zeros(p) − 2.
+        let bits = power.leading_zeros().saturating_sub(2);
+        bits.clamp(Self::MIN_FIXED_POINT_BITS, Self::MAX_FIXED_POINT_BITS)
     }
 
     /// Integrate `texture` `order` times along each axis, rows then column bands in parallel
@@ -191,18 +225,21 @@ impl RepeatedIntegral {
             }
         }
         let limits = [axes[0].period().unwrap_or(widest), axes[1].period().unwrap_or(widest)];
-        let quant = Quantizer::for_texture(texture)?;
+        let bits = Self::fixed_point_bits_for(order, (limits[0], limits[1]));
+        let quant = Quantizer::for_texture(texture, bits)?;
 
         // W + 1 table columns and n + 2 layer columns per row (H + 1 + n + 2 rows).
         let n = order as usize;
         let stride = width as usize + 1 + n + 2;
         let entries = build::integrate(texture.image(), &quant, n, stride, progress)?;
 
-        // The largest area with area^n < 2^39, by bisection.
+        // The largest area with 2^b·area^n < 2^63, i.e. area^n < 2^(63 − b), by bisection (0 when
+        // even area 1 does not qualify, which b ≤ 53 rules out).
+        let narrow_bound = 1u128 << (63 - bits);
         let (mut narrow_area, mut above) = (1u64, 1u64 << 40);
         while above - narrow_area > 1 {
             let mid = (narrow_area + above) / 2;
-            if u128::from(mid).checked_pow(order).is_some_and(|p| p < 1 << 39) {
+            if u128::from(mid).checked_pow(order).is_some_and(|p| p < narrow_bound) {
                 narrow_area = mid;
             } else {
                 above = mid;
@@ -215,6 +252,7 @@ impl RepeatedIntegral {
             wrap,
             axes,
             limits,
+            bits,
             narrow_area,
             stride,
             entries,
@@ -252,6 +290,14 @@ impl RepeatedIntegral {
     #[inline]
     pub fn width_limits(&self) -> (u32, u32) {
         (self.limits[0], self.limits[1])
+    }
+
+    /// The bits of fixed point `b` ([`RepeatedIntegral::fixed_point_bits_for`] of the order and
+    /// [`RepeatedIntegral::width_limits`]): quantized texels are integers `|q| ≤ 2^b`, within
+    /// `2^-b` of each channel's range.
+    #[inline]
+    pub fn fixed_point_bits(&self) -> u32 {
+        self.bits
     }
 
     /// The fixed point of the entries: texel value `= offset + q·step` per channel (RGBA).
@@ -375,33 +421,39 @@ impl RepeatedIntegral {
         probe.texel_reads((R * R) as u32);
         let n = R as i64 - 1;
         let narrow = (w_u * w_v) as u64 <= self.narrow_area;
-        let (Some(iu), Some(iv), true) =
-            (self.axes[0].stored_window(u0, w_u, n), self.axes[1].stored_window(v0, w_v, n), narrow)
+        let (Some(iu), Some(iv)) =
+            (self.axes[0].stored_window(u0, w_u, n), self.axes[1].stored_window(v0, w_v, n))
         else {
             return self.sum_general::<R, P>(u0, w_u, v0, w_v, narrow, probe);
         };
-        // The common case: stored entries only, a sum that fits 64 bits. The weights are
-        // constants here (R is), so their multiplies become shifts and adds.
-        let mut acc = [0u64; 4];
-        for k in 0..R {
-            let base = (iv + k as i64 * w_v) as usize * self.stride + iu as usize;
-            let row = &self.entries[base..base + (R - 1) * w_u as usize + 1];
-            let mut along_u = [0u64; 4];
-            for j in 0..R {
-                let e = &row[j * w_u as usize].lo;
-                let c = weight::<R>(j) as u64;
-                for (a, e) in along_u.iter_mut().zip(e) {
-                    *a = a.wrapping_add(c.wrapping_mul(*e));
-                }
-            }
-            let c = weight::<R>(k) as u64;
-            for (a, d) in acc.iter_mut().zip(along_u) {
-                *a = a.wrapping_add(c.wrapping_mul(d));
-            }
-        }
+        // The common case: stored entries only, in 64 bits when the sum fits, else in 128.
         // Weights other than ±1: n − 1 per row and n − 1 along v.
         probe.multiplies(((R - 2) * (R + 1)) as u32);
-        Sum::Narrow(acc.map(|a| a as i64))
+        let (iu, iv) = (iu as usize, iv as usize);
+        let (w_u, w_v) = (w_u as usize, w_v as usize);
+        if narrow {
+            Sum::Narrow(self.sum_stored::<R, u64>(iu, w_u, iv, w_v).map(|a| a as i64))
+        } else {
+            Sum::Wide(self.sum_stored::<R, i128>(iu, w_u, iv, w_v))
+        }
+    }
+
+    /// `Σ_k Σ_j weight(j)·weight(k)·entry(iv + k·w_v, iu + j·w_u)` over stored entries, in the
+    /// ring `L`. The weights are constants here (R is), so their multiplies become shifts and
+    /// adds.
+    #[inline(always)]
+    fn sum_stored<const R: usize, L: Lane>(&self, iu: usize, w_u: usize, iv: usize, w_v: usize) -> [L; 4] {
+        let mut acc = [L::ZERO; 4];
+        for k in 0..R {
+            let base = (iv + k * w_v) * self.stride + iu;
+            let row = &self.entries[base..base + (R - 1) * w_u + 1];
+            let mut along_u = [L::ZERO; 4];
+            for j in 0..R {
+                L::mac(&mut along_u, &L::load(&row[j * w_u]), L::from_i128(i128::from(weight::<R>(j))));
+            }
+            L::mac(&mut acc, &along_u, L::from_i128(i128::from(weight::<R>(k))));
+        }
+        acc
     }
 
     /// The general sum, with the layer terms of reads across a seam or past an edge: in 64 bits

@@ -8,12 +8,12 @@ use glam::Vec4;
 use rayon::prelude::*;
 
 use super::axis::MAX_ORDER;
-use super::{Entry, RepeatedIntegral};
+use super::Entry;
 use crate::error::{Error, Result};
 use crate::prefilter::Progress;
 use crate::texture::{Image, Rgba, Texture, Wrap};
 
-/// The entries of the order-`n` table of `image` (see [`RepeatedIntegral`] for the layout):
+/// The entries of the order-`n` table of `image` (see [`super::RepeatedIntegral`] for the layout):
 /// rows integrated along u in parallel, then bands of columns along v in parallel, reporting to
 /// `progress`.
 ///
@@ -96,8 +96,9 @@ pub(super) struct Quantizer {
 }
 
 impl Quantizer {
-    /// The offsets and power-of-two steps for `texture` (see [`RepeatedIntegral`]).
-    pub(super) fn for_texture(texture: &Texture) -> Result<Quantizer> {
+    /// The offsets and power-of-two steps for `texture`, `bits` bits of fixed point (see
+    /// [`super::RepeatedIntegral`]).
+    pub(super) fn for_texture(texture: &Texture, bits: u32) -> Result<Quantizer> {
         let texels = texture.image().texels();
         // One pass for the range and finiteness: `0·t` is 0 for finite texels, NaN otherwise.
         let empty = (Vec4::INFINITY, Vec4::NEG_INFINITY, Vec4::ZERO);
@@ -122,12 +123,12 @@ impl Quantizer {
         for c in 0..4 {
             let (lo, hi) = (f64::from(lo[c]), f64::from(hi[c]));
             // From f32 values, so the mid-range is exact in f64 and the deviations are exact or
-            // rounded at 2^-53 of the larger, far below the fixed point.
+            // rounded at 2^-53 of themselves, at or below the fixed point (`bits ≤ 53`).
             let offset = if border { f64::from(wrap.border[c]) } else { 0.5 * (lo + hi) };
             let deviation = (hi - offset).max(offset - lo);
             q.offset[c] = offset;
             if deviation > 0.0 {
-                // The smallest e with deviation ≤ 2^e, then |q| ≤ 2^24 for step 2^(e − 24).
+                // The smallest e with deviation ≤ 2^e, then |q| ≤ 2^bits for step 2^(e − bits).
                 let mut e = deviation.log2().ceil() as i32;
                 while 2f64.powi(e) < deviation {
                     e += 1;
@@ -135,8 +136,8 @@ impl Quantizer {
                 while 2f64.powi(e - 1) >= deviation {
                     e -= 1;
                 }
-                q.step[c] = 2f64.powi(e - RepeatedIntegral::FIXED_POINT_BITS as i32);
-                q.inverse[c] = 2f64.powi(RepeatedIntegral::FIXED_POINT_BITS as i32 - e);
+                q.step[c] = 2f64.powi(e - bits as i32);
+                q.inverse[c] = 2f64.powi(bits as i32 - e);
             }
         }
         Ok(q)
