@@ -8,8 +8,10 @@
 //!   giving a [`Footprint`]: texture position plus the exact 2×2 Jacobian.
 //! - [`texture`]: linear-light premultiplied RGBA storage, wrap modes, and the one texel
 //!   accessor, [`Texture::fetch`], which reports to a [`Probe`].
+//! - [`prefilter`]: the survey's prefiltered structures (pyramid, rip-map, summed-area and
+//!   repeated-integration tables), built once and read by filters.
 //! - [`filter`]: access functions that turn a footprint into a filtered colour, chosen at run
-//!   time by name ([`FilterKind`]).
+//!   time by name ([`filter::FilterKind`]).
 //! - [`scan`]: screen-order scanning that hands each pixel's footprint to a filter.
 //! - [`io`] and [`color`]: files in and out, sRGB transfer functions.
 //!

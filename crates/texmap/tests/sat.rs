@@ -173,35 +173,79 @@ proptest! {
 
 #[test]
 fn one_texel_boxes_far_from_the_origin_of_an_8192_texture_are_exact() {
-    // A gray 8192² texture (1 GiB of f32 RGBA, 2 GiB of table): values in [0.25, 1], so the
-    // table's error bound (half a unit, ≈ 7.5e-9 · max for 2^26 texels) is below 3e-8 relative.
+    // An 8192² texture (1 GiB of f32 RGBA, 2 GiB of table), repeat-wrapped. Red: gray values in
+    // [0.25, 1]. Green: a checkerboard of 1.0 and the darkest non-zero 8-bit sRGB value
+    // (1/255, linear 3.035e-4), the case the fixed point must resolve: its unit is set by the
+    // channel maximum 1.0, so a dark texel's relative error is `unit / 2 / 3.035e-4` (below
+    // 5e-8 with the 2^63-headroom i64 table; 1.7e-5 with the former 2^53 one).
     const N: u32 = 8192;
+    let dark = f64::from(texmap::color::srgb_to_linear(1.0 / 255.0));
+    assert!((dark - 3.035e-4).abs() < 1e-7);
     let hash = |i: u32, j: u32| {
         let z = (u64::from(j) << 32 | u64::from(i)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
         0.25 + 0.75 * ((z >> 40) as f32 / (1u64 << 24) as f32)
     };
+    // Indices taken modulo N, so the checkerboard runs on across the repeat seam.
+    let check = |i: i64, j: i64| if (i + j).rem_euclid(2) == 0 { 1.0 } else { dark };
     let img = Image::from_fn(N, N, |i, j| {
-        let g = hash(i, j);
-        Vec4::new(g, g, g, 1.0)
+        Vec4::new(hash(i, j), check(i64::from(i), i64::from(j)) as f32, 0.5, 1.0)
     })
     .unwrap();
     let tex = Texture::new(img, WrapMode::uniform(Wrap::Repeat));
     let sat = SummedAreaTable::build(&tex, no_progress()).unwrap();
+    let rel = |got: f64, want: f64| ((got - want) / want).abs();
     let mut worst = 0f64;
-    for (i, j) in [(N - 1, N - 1), (N - 2, N - 1), (N - 1, 17), (5000, 8000), (8100, 8191), (4096, 4096)] {
+    let mut worst_green = 0f64;
+    for (i, j) in [
+        (N - 1, N - 1),
+        (N - 2, N - 1),
+        (N - 1, N - 2),
+        (N - 1, 17),
+        (5000, 8000),
+        (8100, 8191),
+        (4096, 4096),
+    ] {
         let texel = f64::from(hash(i, j));
-        let got =
-            sat.integer_box_sum(i64::from(i), i64::from(j), i64::from(i) + 1, i64::from(j) + 1, &mut NoProbe);
-        worst = worst.max(((got.x - texel) / texel).abs()).max(((got.w - 1.0) / 1.0).abs());
+        let (i, j) = (i64::from(i), i64::from(j));
+        let got = sat.integer_box_sum(i, j, i + 1, j + 1, &mut NoProbe);
+        worst = worst.max(rel(got.x, texel)).max(rel(got.w, 1.0));
+        worst_green = worst_green.max(rel(got.y, check(i, j)));
+        let mean =
+            sat.box_mean(&TexelRect::new(i as f64, j as f64, i as f64 + 1.0, j as f64 + 1.0), &mut NoProbe);
+        worst_green = worst_green.max(rel(mean.y, check(i, j)));
         // A real-valued one-texel box: a quarter of each of four texels.
-        let (x, y) = (f64::from(i) - 0.5, f64::from(j) - 0.5);
+        let (x, y) = (i as f64 - 0.5, j as f64 - 0.5);
         let got = sat.box_sum(&TexelRect::new(x, y, x + 1.0, y + 1.0), &mut NoProbe).x;
+        let (i, j) = (i as u32, j as u32);
         let want = 0.25
             * (texel + f64::from(hash(i - 1, j)) + f64::from(hash(i, j - 1)) + f64::from(hash(i - 1, j - 1)));
-        worst = worst.max(((got - want) / want).abs());
+        worst = worst.max(rel(got, want));
     }
+    // Straddling the repeat seam, many periods out (the general, wrapped operator): a 2 × 1
+    // box holding texel N − 1 (dark in row 0) and texel 0 of the next period (bright); each
+    // texel is recovered exactly by removing the other's 1-texel box (a difference of values
+    // near 1, so exact in f64 to ~1e-16, far below the dark texel's 1e-6 · 3e-4).
+    let n = i64::from(N);
+    for (p, j) in [(0i64, 0i64), (3, 1), (-5, 8191), (1000, 4096)] {
+        let (a, row) = (p * n + n - 1, j + p * n);
+        let pair = sat.integer_box_sum(a, row, a + 2, row + 1, &mut NoProbe).y;
+        let left = sat.integer_box_sum(a, row, a + 1, row + 1, &mut NoProbe).y;
+        let right = sat.integer_box_sum(a + 1, row, a + 2, row + 1, &mut NoProbe).y;
+        let (cl, cr) = (check(n - 1, j), check(0, j));
+        worst_green =
+            worst_green.max(rel(pair, cl + cr)).max(rel(pair - right, cl)).max(rel(pair - left, cr));
+        // Real corners across the seam: half of each texel, and the two-row mean.
+        let x = a as f64 + 0.5;
+        let got = sat.box_sum(&TexelRect::new(x, row as f64, x + 1.0, row as f64 + 1.0), &mut NoProbe).y;
+        worst_green = worst_green.max(rel(got, 0.5 * (cl + cr)));
+        let got = sat.box_mean(&TexelRect::new(x, row as f64, x + 1.0, row as f64 + 2.0), &mut NoProbe).y;
+        worst_green = worst_green.max(rel(got, 0.5 * (cl + cr)));
+    }
+    println!(
+        "8192² one-texel boxes: worst relative error {worst:e}, dark/bright checkerboard {worst_green:e}"
+    );
     assert!(worst < 1e-6, "worst relative error {worst:e}");
-    println!("8192² one-texel boxes: worst relative error {worst:e}");
+    assert!(worst_green < 1e-6, "dark/bright checkerboard: worst relative error {worst_green:e}");
 }
 
 /// Every filter of this family, built for `tex`.

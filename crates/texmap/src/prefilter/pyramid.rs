@@ -150,7 +150,7 @@ impl Pyramid {
     }
 
     /// Texel `(i, j)` of level `l`, wrap modes applied; reports one read. Equal to
-    /// `self.level(l).fetch(i, j, probe)`, see [`fetch_texel`].
+    /// `self.level(l).fetch(i, j, probe)`, see `fetch_texel`.
     ///
     /// Panics if `l >= self.len()`.
     #[inline(always)]
@@ -159,7 +159,7 @@ impl Pyramid {
     }
 
     /// The 2×2 block at `(i, j)` of level `l`, wrap modes applied; reports four reads. Equal
-    /// to `self.level(l).fetch_2x2(i, j, probe)`, see [`fetch_block`].
+    /// to `self.level(l).fetch_2x2(i, j, probe)`, see `fetch_block`.
     ///
     /// Panics if `l >= self.len()`.
     #[inline(always)]

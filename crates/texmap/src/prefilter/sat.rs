@@ -136,31 +136,37 @@ impl RectOperator {
 /// row and column, `S(i, j) = Σ_{i' < i, j' < j} T(i', j')` per RGBA channel of the
 /// premultiplied linear texels, so the integral over any rectangle costs four reads.
 ///
-/// # Precision: fixed point in f64, exact sums
+/// # Precision: fixed point in `i64`, exact sums
 /// Each channel is quantized to integers in units of `2^-k`, with `k` the largest exponent for
-/// which no partial sum can exceed 2^53 (`W·H·(max|x|·2^k + 1) ≤ 2^53`), and the table holds
-/// those integer sums as f64 — every one an integer below 2^53, so exactly representable.
-/// Quantizing a texel is the only rounding: at most half a unit, and one unit
-/// `2^-k < 2·max|x|·W·H·2^-53`. Every later step adds or subtracts integers whose result is
-/// again such a sum, which f64 does exactly (and in any order), so:
+/// which no partial sum can exceed 2^63 (`W·H·(max|x|·2^k + 1) ≤ 2^63`), and the table holds
+/// those integer sums as `i64`, exactly. Quantizing a texel is the only rounding of the build:
+/// at most half a unit, and one unit `2^-k < 2·max|x|·W·H·2^-63`. Every lookup first combines
+/// entries in exact integer arithmetic — each combination is again a sum of quantized texels,
+/// below 2^63, so `i64` (wrapping, in any order) gets it exactly — and converts to f64 only the
+/// resulting integer box sums (rounded at `2^-53` relative beyond 2^53 units), before any real
+/// weight or the scale is applied. So:
 /// - a box sum over integer corners is the exact sum of the quantized texels wherever the box
-///   lies, computed as the difference of two exact strips: the error of a box *mean* is at
-///   most half a unit, `≈ 7.5e-9 · max|x|` for an 8192² texture (`3e-8 · max|x|` at the
-///   2^28-texel limit), plus the final scaling (`2^-53` relative). A 1-texel box at the far
-///   corner of an 8192² texture is exact to 1e-6 relative for any texel above
-///   `0.0075 · max|x|`.
-/// - real-valued corners and wrapped rectangles weight exact integer box sums by real
-///   weights (see `sat_wrap.rs`), adding only a few `2^-53` roundings relative to the
-///   rectangle's own sum.
+///   lies: the error of a box *mean* is at most half a unit, `≈ 7.3e-12 · max|x|` for an
+///   8192² texture (`2.9e-11 · max|x|` at the 2^28-texel limit), plus the conversion and final
+///   scaling (`2^-52` relative). A 1-texel box anywhere in an 8192² texture is exact to 1e-6
+///   relative for any texel above `7.3e-6 · max|x|`: the darkest non-zero 8-bit sRGB value
+///   (1/255, linear `3.035e-4`) beside 1.0 comes back within `2.4e-8` relative (in fact
+///   exactly: with 36 fractional bits, an f32 texel of at least `2^-13` is quantized exactly).
+/// - real-valued corners and wrapped rectangles (whole periods, mirrored tiles, clamp edge
+///   extension, border) weight exact integer box sums by real weights (see `sat_wrap.rs`),
+///   adding only a few `2^-53` roundings relative to the rectangle's own sum.
 /// - the table is bit-identical for any thread count.
 ///
-/// Why not the alternatives: an f32 table has 24 bits, so at the far corner of an 8192²
-/// texture (`S ≈ 6.7e7·mean`) its spacing (≈ 4 texel values) exceeds a texel; f64 with the
-/// mean subtracted is accurate only statistically, since the build rounds the running sum at
-/// every addition (`(W+H)·2^-53·max|S|` in the worst case, ≈ 3e-5 of a texel for a structured
-/// 8192² texture) and depends on the summation order; an `i64` table has 9 more bits but costs
-/// a scalar integer-to-float conversion per channel and entry at every lookup (baseline x86-64
-/// has no packed one).
+/// Why this scheme: an f32 table has 24 bits, so at the far corner of an 8192² texture
+/// (`S ≈ 6.7e7·mean`) its spacing (≈ 4 texel values) exceeds a texel; f64 with the mean
+/// subtracted is accurate only statistically, since the build rounds the running sum at every
+/// addition (`(W+H)·2^-53·max|S|` in the worst case, ≈ 3e-5 of a texel for a structured 8192²
+/// texture) and depends on the summation order; the same fixed point held in f64 (integers
+/// below 2^53) has 10 fewer bits, so a dark texel beside bright ones loses its precision
+/// (`1.7e-5` relative for 1/255 sRGB beside 1.0 at 8192²). `i64` costs an integer-to-float
+/// conversion per channel of each integer box sum, not per entry read (a bit-pattern one:
+/// baseline x86-64 has no packed instruction); `i128` would double the memory for bits no
+/// 8-bit or f32 texture needs at these sizes.
 ///
 /// Memory: 32 bytes per entry, `≈ 2×` the f32 RGBA texture (survey: 2–4×).
 ///
@@ -213,7 +219,7 @@ impl SummedAreaTable {
     #[inline]
     pub fn entry<P: Probe>(&self, i: u32, j: u32, probe: &mut P) -> DVec4 {
         let e = self.table.read(i.min(self.width()), j.min(self.height()), probe);
-        DVec4::from_array(std::array::from_fn(|c| e[c] * self.table.inv_scale[c]))
+        DVec4::from_array(std::array::from_fn(|c| e[c] as f64 * self.table.inv_scale[c]))
     }
 
     /// `rect` prepared for this table's size and wrap modes.
@@ -307,8 +313,8 @@ impl fmt::Debug for SummedAreaTable {
 /// The summed-area table of `|x|² = Σ_c x_c²` over the four premultiplied channels: with a
 /// [`SummedAreaTable`] it gives a rectangle's variance `Σ|x|²/n − |Σx/n|²`, the trace of the
 /// colour covariance (survey, "Prefiltering": tables of x and x²). One channel, so `≈ 0.5×`
-/// the texture's memory. Same fixed-point scheme, precision and wrap handling as
-/// [`SummedAreaTable`] (its border value is `|border|²`).
+/// the texture's memory (8-byte `i64` entries). Same fixed-point scheme, precision and wrap
+/// handling as [`SummedAreaTable`] (its border value is `|border|²`).
 pub struct SummedSquaresTable {
     table: Table<1>,
     wrap: WrapMode,

@@ -1,6 +1,7 @@
 //! The fixed-point summed-area table behind [`super::SummedAreaTable`] and
 //! [`super::SummedSquaresTable`]: its parallel build and the evaluation of a rectangle's
-//! integral from table entries (ALGORITHMS.md §5). The precision argument is on
+//! integral from table entries (ALGORITHMS.md §5): `i64` fixed-point entries, combined in
+//! exact integer arithmetic before any conversion to f64. The precision argument is on
 //! [`super::SummedAreaTable`].
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -20,9 +21,9 @@ pub(super) struct Table<const C: usize> {
     pub(super) height: u32,
     /// Entries per table row: `width + 1`.
     pub(super) stride: usize,
-    /// `(width + 1) × (height + 1)` entries, row-major; row 0 and column 0 are zero. Each is an
-    /// integer (a sum of quantized texels) below 2^53, so exact in f64.
-    pub(super) entries: Vec<[f64; C]>,
+    /// `(width + 1) × (height + 1)` entries, row-major; row 0 and column 0 are zero. Each is a
+    /// sum of quantized texels, below 2^63 in magnitude: exact in i64.
+    pub(super) entries: Vec<[i64; C]>,
     /// Texture units per fixed-point unit, per channel: `2^-k_c`.
     pub(super) inv_scale: [f64; C],
     pub(super) s: WrapAxis,
@@ -35,7 +36,7 @@ const MIN_ROWS_PER_TASK: usize = 16;
 
 impl<const C: usize> Table<C> {
     /// Build the table of `value(texel)` (ALGORITHMS.md §5): row prefix sums in parallel over
-    /// rows, then column prefix sums in parallel over bands of columns, in exact integer
+    /// rows, then column prefix sums in parallel over bands of columns, in exact `i64`
     /// arithmetic, reporting progress from `lo` to `hi`.
     pub(super) fn build(
         image: &Image,
@@ -48,7 +49,7 @@ impl<const C: usize> Table<C> {
         let report = |fraction: f32| progress(lo + (hi - lo) * fraction.clamp(0.0, 1.0));
         let rows_per_task = (h / 64).max(MIN_ROWS_PER_TASK);
 
-        // Scale: the largest power of two for which no partial sum can exceed 2^53 (see
+        // Scale: the largest power of two for which no partial sum can exceed 2^63 (see
         // `SummedAreaTable`'s precision note).
         let (max, finite) = image
             .texels()
@@ -85,17 +86,18 @@ impl<const C: usize> Table<C> {
 
         // Row pass: table row j + 1 holds the prefix sums of texture row j.
         let stride = w + 1;
-        let mut entries = vec![[0f64; C]; stride * (h + 1)];
+        let mut entries = vec![[0i64; C]; stride * (h + 1)];
         let done = AtomicUsize::new(0);
         entries[stride..].par_chunks_mut(stride * rows_per_task).enumerate().for_each(|(task, rows)| {
             for (r, row) in rows.chunks_mut(stride).enumerate() {
                 let j = (task * rows_per_task + r) as u32;
-                let mut acc = [0f64; C];
+                let mut acc = [0i64; C];
                 for (out, &t) in row[1..].iter_mut().zip(image.row(j)) {
                     let v = value(t);
                     for c in 0..C {
-                        // Integers below 2^53: exact.
-                        acc[c] += quantize(v[c], scale[c]);
+                        // Below 2^63 by the choice of scale: exact (wrapping only to skip
+                        // the overflow checks of debug builds).
+                        acc[c] = acc[c].wrapping_add(quantize(v[c], scale[c]));
                     }
                     *out = acc;
                 }
@@ -108,7 +110,7 @@ impl<const C: usize> Table<C> {
         let threads = rayon::current_num_threads().max(1);
         let band = stride.div_ceil(4 * threads).max(64);
         let n_bands = stride.div_ceil(band);
-        let mut bands: Vec<Vec<&mut [[f64; C]]>> = (0..n_bands).map(|_| Vec::with_capacity(h + 1)).collect();
+        let mut bands: Vec<Vec<&mut [[i64; C]]>> = (0..n_bands).map(|_| Vec::with_capacity(h + 1)).collect();
         for row in entries.chunks_mut(stride) {
             for (b, piece) in row.chunks_mut(band).enumerate() {
                 bands[b].push(piece);
@@ -120,7 +122,7 @@ impl<const C: usize> Table<C> {
                 let (above, below) = rows.split_at_mut(j);
                 for (out, up) in below[0].iter_mut().zip(above[j - 1].iter()) {
                     for c in 0..C {
-                        out[c] += up[c];
+                        out[c] = out[c].wrapping_add(up[c]);
                     }
                 }
             }
@@ -142,13 +144,13 @@ impl<const C: usize> Table<C> {
     /// The one table accessor: entry `(k, l)` (`k ≤ width`, `l ≤ height`) in fixed point;
     /// reports one read to `probe`.
     #[inline(always)]
-    pub(super) fn read<P: Probe>(&self, k: u32, l: u32, probe: &mut P) -> [f64; C] {
+    pub(super) fn read<P: Probe>(&self, k: u32, l: u32, probe: &mut P) -> [i64; C] {
         probe.texel_reads(1);
         self.entries[l as usize * self.stride + k as usize]
     }
 
     pub(super) fn memory_bytes(&self) -> usize {
-        self.entries.len() * std::mem::size_of::<[f64; C]>()
+        self.entries.len() * std::mem::size_of::<[i64; C]>()
     }
 
     /// `weight ×` the integral of the wrap-extended texture over `op`, without the border
@@ -242,9 +244,10 @@ impl<const C: usize> Table<C> {
 
     /// An interior rectangle: `Σ α_a β_b E(k_a, l_b)` with `Σα = Σβ = 0`, evaluated as
     /// `Σ α_a β_b G(a, b)` where `G(a, b) = (E(a, b) − E(0, b)) − (E(a, 0) − E(0, 0))` is the
-    /// integer box sum from the first corner, computed exactly (every intermediate is itself a
-    /// sum of quantized texels, an integer below 2^53): small and exact however far the box lies
-    /// from the origin. Reads `NS × NT` entries, one multiply per `G` term.
+    /// integer box sum from the first corner, computed exactly in `i64` (every intermediate is
+    /// itself a sum of quantized texels, below 2^63) and only then converted to f64: small and
+    /// exact however far the box lies from the origin. Reads `NS × NT` entries, one conversion
+    /// per channel and one multiply per `G` term.
     #[inline(always)]
     fn corners<const NS: usize, const NT: usize, P: Probe>(
         &self,
@@ -256,9 +259,9 @@ impl<const C: usize> Table<C> {
     ) -> [f64; C] {
         // Row by row: the strips `E(a, b) − E(0, b)` of the first row, then each later row's
         // strips minus those.
-        let row = |l: u32, probe: &mut P| -> [[f64; C]; NS] {
-            let e: [[f64; C]; NS] = std::array::from_fn(|a| self.read(ks[a], l, probe));
-            std::array::from_fn(|a| std::array::from_fn(|c| e[a][c] - e[0][c]))
+        let row = |l: u32, probe: &mut P| -> [[i64; C]; NS] {
+            let e: [[i64; C]; NS] = std::array::from_fn(|a| self.read(ks[a], l, probe));
+            std::array::from_fn(|a| std::array::from_fn(|c| e[a][c].wrapping_sub(e[0][c])))
         };
         let top = row(kt[0], probe);
         let mut acc = [0f64; C];
@@ -267,7 +270,8 @@ impl<const C: usize> Table<C> {
             for a in 1..NS {
                 let w = ws[a] * wt[b];
                 for c in 0..C {
-                    acc[c] += w * (strips[a][c] - top[a][c]);
+                    // The exact integer box sum, then its (correctly rounded) conversion.
+                    acc[c] += w * to_f64(strips[a][c].wrapping_sub(top[a][c]));
                 }
             }
         }
@@ -275,12 +279,13 @@ impl<const C: usize> Table<C> {
         acc
     }
 
-    /// Any rectangle: `Σ_m Σ_n w_m v_n · Box(m, n)`, each box an exact integer difference of
-    /// four entries. Reads each distinct entry once (entries on row or column 0 are zero and
-    /// not read), one multiply per term pair.
+    /// Any rectangle: `Σ_m Σ_n w_m v_n · Box(m, n)`, each box an exact `i64` difference of four
+    /// entries (whole periods, mirrored tiles, clamp edge columns and border-mode runs alike),
+    /// converted to f64 only then. Reads each distinct entry once (entries on row or column 0
+    /// are zero and not read), one conversion per channel and one multiply per term pair.
     #[inline(never)]
     fn general<P: Probe>(&self, s: &AxisOperator, t: &AxisOperator, probe: &mut P) -> [f64; C] {
-        let mut e = [[[0f64; C]; MAX_ENDS]; MAX_ENDS];
+        let mut e = [[[0i64; C]; MAX_ENDS]; MAX_ENDS];
         for (row, &l) in e.iter_mut().zip(&t.ends[..t.n_ends]) {
             if l == 0 {
                 continue;
@@ -298,8 +303,9 @@ impl<const C: usize> Table<C> {
                 let (sl, sh) = (s.lo[m] as usize, s.hi[m] as usize);
                 let w = s.w[m] * t.w[n];
                 for c in 0..C {
-                    // Two exact strips, then their exact difference.
-                    acc[c] += w * ((e[th][sh][c] - e[th][sl][c]) - (e[tl][sh][c] - e[tl][sl][c]));
+                    // Two exact strips, then their exact difference, then the conversion.
+                    let strip = |l: usize| e[l][sh][c].wrapping_sub(e[l][sl][c]);
+                    acc[c] += w * to_f64(strip(th).wrapping_sub(strip(tl)));
                 }
             }
         }
@@ -343,10 +349,10 @@ impl Corners {
 }
 
 /// The exponent `k` of the fixed-point scale `2^k` for a channel whose largest magnitude is
-/// `max` over `texels` texels: the largest `k` with `texels · (max · 2^k + 1) ≤ 2^53` (and
-/// `max · 2^k ≤ 2^50`, which [`quantize`] needs; it binds only below 8 texels).
+/// `max` over `texels` texels: the largest `k` with `texels · (max · 2^k + 1) ≤ 2^63` (and
+/// `max · 2^k ≤ 2^50`, which [`quantize`] needs; it binds only below 2^13 texels).
 fn scale_exponent(max: f64, texels: usize) -> i32 {
-    let limit = ((1u64 << 53) as f64 / texels as f64 - 1.0).min((1u64 << 50) as f64);
+    let limit = ((1u64 << 63) as f64 / texels as f64 - 1.0).min((1u64 << 50) as f64);
     if max <= 0.0 {
         return 0;
     }
@@ -360,14 +366,30 @@ fn scale_exponent(max: f64, texels: usize) -> i32 {
     k
 }
 
-/// `v · scale` rounded to the nearest integer, ties to even (error at most ½): adding and
-/// removing `1.5·2^52` leaves no fractional bits, with none of the libm call of `f64::round`
-/// or the range checks of `as i64`. Exact for `|v · scale| < 2^51`, which the choice of
-/// scale guarantees; the product itself is exact (a power-of-two scale).
+/// `x as f64`, correctly rounded, in packed-friendly operations: baseline x86-64 has no packed
+/// `i64 → f64` conversion, so `as f64` on the lanes of a box sum goes through scalar
+/// registers one lane at a time. Instead, `x + 2^63 = h·2^32 + l` (flipping the sign bit) with
+/// `h`, `l < 2^32` placed in the mantissas of `2^84 + h·2^32` and `2^52 + l` by bit patterns;
+/// removing `2^84 + 2^63 + 2^52` from the first is exact (multiples of 2^32 below 2^65), and
+/// the final addition is the one rounding.
 #[inline(always)]
-fn quantize(v: f64, scale: f64) -> f64 {
+fn to_f64(x: i64) -> f64 {
+    const HI: f64 = 19_342_822_341_709_703_277_445_120.0; // 2^84 + 2^63 + 2^52
+    let u = (x as u64) ^ (1 << 63);
+    let hi = f64::from_bits((u >> 32) | 0x4530_0000_0000_0000);
+    let lo = f64::from_bits((u & 0xFFFF_FFFF) | 0x4330_0000_0000_0000);
+    (hi - HI) + lo
+}
+
+/// `v · scale` rounded to the nearest integer, ties to even (error at most ½), as `i64`:
+/// adding `1.5·2^52` leaves no fractional bits and puts the integer in the low bits of the
+/// sum's mantissa, read off by subtracting the constant's bit pattern — with none of the libm
+/// call of `f64::round` or the range checks of `as i64`. Exact for `|v · scale| < 2^51`,
+/// which the choice of scale guarantees; the product itself is exact (a power-of-two scale).
+#[inline(always)]
+fn quantize(v: f64, scale: f64) -> i64 {
     const MAGIC: f64 = 6_755_399_441_055_744.0;
-    (v * scale + MAGIC) - MAGIC
+    ((v * scale + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64)
 }
 
 #[cfg(test)]
@@ -378,16 +400,34 @@ mod tests {
     fn scale_leaves_headroom() {
         for (max, n) in [(1.0, 1usize), (1.0, 1 << 28), (3.4e38, 100), (1e-40, 7), (0.7, 12345)] {
             let k = scale_exponent(max, n);
-            assert!(n as f64 * (max * 2f64.powi(k) + 1.0) <= (1u64 << 53) as f64, "{max} {n} {k}");
+            assert!(n as f64 * (max * 2f64.powi(k) + 1.0) <= (1u64 << 63) as f64, "{max} {n} {k}");
             assert!(max * 2f64.powi(k) <= (1u64 << 50) as f64, "{max} {n} {k}");
             let next = max * 2f64.powi(k + 1);
-            assert!(n as f64 * (next + 1.0) > (1u64 << 53) as f64 * 0.99 || next > (1u64 << 50) as f64);
+            assert!(n as f64 * (next + 1.0) > (1u64 << 63) as f64 * 0.99 || next > (1u64 << 50) as f64);
         }
-        assert_eq!(quantize(2.5, 1.0), 2.0);
-        assert_eq!(quantize(3.5, 1.0), 4.0);
-        assert_eq!(quantize(-2.4, 1.0), -2.0);
-        assert_eq!(quantize(-2.6, 1.0), -3.0);
-        assert_eq!(quantize(0.49999999999999994, 1.0), 0.0);
-        assert_eq!(quantize((1u64 << 50) as f64 + 1.5, 1.0), (1u64 << 50) as f64 + 2.0);
+        // 2^63 headroom: an 8192² texture of values up to 1 gets 36 fractional bits (2^53: 26).
+        assert_eq!(scale_exponent(1.0, 1 << 26), 36);
+        for x in [
+            0i64,
+            1,
+            -1,
+            7,
+            -(1 << 40) - 3,
+            (1 << 53) + 1,
+            (1 << 62) + 12345,
+            i64::MAX,
+            i64::MIN,
+            -(1 << 53) - 3,
+        ] {
+            assert_eq!(to_f64(x), x as f64, "{x}");
+        }
+        assert_eq!(quantize(2.5, 1.0), 2);
+        assert_eq!(quantize(3.5, 1.0), 4);
+        assert_eq!(quantize(-2.4, 1.0), -2);
+        assert_eq!(quantize(-2.6, 1.0), -3);
+        assert_eq!(quantize(0.49999999999999994, 1.0), 0);
+        assert_eq!(quantize(-0.0, 1.0), 0);
+        assert_eq!(quantize((1u64 << 50) as f64 + 1.5, 1.0), (1i64 << 50) + 2);
+        assert_eq!(quantize(-((1u64 << 50) as f64) - 1.5, 1.0), -(1i64 << 50) - 2);
     }
 }
