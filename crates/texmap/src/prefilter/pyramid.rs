@@ -149,58 +149,23 @@ impl Pyramid {
         self.levels.iter().map(|t| t.image().memory_bytes()).sum()
     }
 
-    /// Texel `(i, j)` of level `l`, wrap modes applied; reports one read. Equal to
-    /// `self.level(l).fetch(i, j, probe)`, see `fetch_texel`.
+    /// Texel `(i, j)` of level `l`, wrap modes applied; reports one read
+    /// (`self.level(l).fetch(i, j, probe)`).
     ///
     /// Panics if `l >= self.len()`.
     #[inline(always)]
     pub fn fetch<P: Probe>(&self, l: usize, i: i32, j: i32, probe: &mut P) -> Rgba {
-        fetch_texel(&self.levels[l], i, j, probe)
+        self.levels[l].fetch(i, j, probe)
     }
 
-    /// The 2×2 block at `(i, j)` of level `l`, wrap modes applied; reports four reads. Equal
-    /// to `self.level(l).fetch_2x2(i, j, probe)`, see `fetch_block`.
+    /// The 2×2 block at `(i, j)` of level `l`, wrap modes applied; reports four reads
+    /// (`self.level(l).fetch_2x2(i, j, probe)`).
     ///
     /// Panics if `l >= self.len()`.
     #[inline(always)]
     pub fn fetch_2x2<P: Probe>(&self, l: usize, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
-        fetch_block(&self.levels[l], i, j, probe)
+        self.levels[l].fetch_2x2(i, j, probe)
     }
-}
-
-/// [`Texture::fetch`], trying the in-range texel first.
-///
-/// The pyramid filters reduce periodic coordinates themselves (in their vector arithmetic),
-/// so nearly every index they pass is already inside the level; testing that first skips
-/// the texture's own wrap reduction on the hot path. Anything else goes to
-/// [`Texture::fetch`], so the result is the same for every index and wrap mode.
-#[inline(always)]
-pub(crate) fn fetch_texel<P: Probe>(level: &Texture, i: i32, j: i32, probe: &mut P) -> Rgba {
-    let (w, h) = (level.width(), level.height());
-    if (i as u32) < w && (j as u32) < h {
-        if let Some(&texel) = level.image().texels().get(j as usize * w as usize + i as usize) {
-            probe.texel_reads(1);
-            return texel;
-        }
-    }
-    level.fetch(i, j, probe)
-}
-
-/// [`Texture::fetch_2x2`], trying the in-range block first (see [`fetch_texel`]).
-#[inline(always)]
-pub(crate) fn fetch_block<P: Probe>(level: &Texture, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
-    let w = level.width();
-    if (i as u32) < w - 1 {
-        let w = w as usize;
-        // Rows are checked by the slice: it reaches the bottom-right texel, so it fits in the
-        // level exactly when 0 <= j < height − 1 (a negative j is a huge u32 row).
-        let k = (j as u32) as usize * w + i as usize;
-        if let Some(block) = level.image().texels().get(k..k + w + 2) {
-            probe.texel_reads(4);
-            return [block[0], block[1], block[w], block[w + 1]];
-        }
-    }
-    level.fetch_2x2(i, j, probe)
 }
 
 impl fmt::Debug for Pyramid {
@@ -260,28 +225,6 @@ mod tests {
             Pyramid::from_levels(vec![level(4, 2), level(2, 2), level(1, 1)], wrap).unwrap_err().to_string();
         assert!(err.contains("level 1 is 2×2, expected 2×1"), "{err}");
         assert!(Pyramid::from_levels(vec![], wrap).is_err());
-    }
-
-    #[test]
-    fn fast_fetches_equal_the_texture_fetches_everywhere() {
-        use crate::probe::CountingProbe;
-        use crate::texture::Wrap;
-        let img = Image::from_fn(5, 3, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
-        for wrap in Wrap::ALL {
-            let tex = Texture::new(img.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
-            for j in -5..8 {
-                for i in -7..12 {
-                    let (mut a, mut b) = (CountingProbe::new(), CountingProbe::new());
-                    assert_eq!(
-                        fetch_block(&tex, i, j, &mut a),
-                        tex.fetch_2x2(i, j, &mut b),
-                        "{wrap} ({i},{j})"
-                    );
-                    assert_eq!(fetch_texel(&tex, i, j, &mut a), tex.fetch(i, j, &mut b), "{wrap} ({i},{j})");
-                    assert_eq!(a.pending_texel_reads(), b.pending_texel_reads());
-                }
-            }
-        }
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::prefilter::pyramid::{fetch_block, halved, level_scale, PyramidOptions};
+use crate::prefilter::pyramid::{halved, level_scale, PyramidOptions};
 use crate::prefilter::resample::{copy, downsample};
 use crate::prefilter::{Progress, Pyramid};
 use crate::probe::Probe;
@@ -193,7 +193,7 @@ impl RipMap {
     #[inline(always)]
     pub fn fetch_2x2<P: Probe>(&self, a: usize, b: usize, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
         debug_assert!(a < self.levels_u, "rip-map level a = {a} of {}", self.levels_u);
-        fetch_block(&self.levels[b * self.levels_u + a], i, j, probe)
+        self.levels[b * self.levels_u + a].fetch_2x2(i, j, probe)
     }
 }
 

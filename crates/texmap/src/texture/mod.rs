@@ -57,6 +57,10 @@ impl Texture {
     #[inline(always)]
     pub fn fetch<P: Probe>(&self, i: i32, j: i32, probe: &mut P) -> Rgba {
         probe.texel_reads(1);
+        let w = self.image.width();
+        if (i as u32) < w && (j as u32) < self.image.height() {
+            return self.image.texels()[j as usize * w as usize + i as usize];
+        }
         match (self.s.resolve(i), self.t.resolve(j)) {
             (Some(i), Some(j)) => self.image.get(i, j),
             _ => self.wrap.border,
@@ -69,17 +73,22 @@ impl Texture {
     #[inline(always)]
     pub fn fetch_2x2<P: Probe>(&self, i: i32, j: i32, probe: &mut P) -> [Rgba; 4] {
         probe.texel_reads(4);
-        let (w, h) = (self.image.width(), self.image.height());
-        let inside = |i: i32, j: i32| (i as u32) < w - 1 && (j as u32) < h - 1;
+        match self.inside_2x2(i, j) {
+            Some(block) => block,
+            None => self.fetch_2x2_outside(i, j),
+        }
+    }
+
+    /// [`Texture::fetch_2x2`] for blocks not inside the texture as given (kept apart so the
+    /// compiler can keep it out of the hot loops that inline the fast path).
+    #[inline]
+    fn fetch_2x2_outside(&self, i: i32, j: i32) -> [Rgba; 4] {
         // Reduce periodic axes when outside, so a tiled texture takes the fast path away from
         // the origin too; every wrap mode is periodic with the reduction's period, so the slow
         // path may resolve the reduced indices.
-        let (i, j) = if inside(i, j) { (i, j) } else { (self.s.reduce(i), self.t.reduce(j)) };
-        if inside(i, j) {
-            let w = w as usize;
-            let k = j as usize * w + i as usize;
-            let t = self.image.texels();
-            return [t[k], t[k + 1], t[k + w], t[k + w + 1]];
+        let (i, j) = (self.s.reduce(i), self.t.reduce(j));
+        if let Some(block) = self.inside_2x2(i, j) {
+            return block;
         }
         // Near or past an edge: resolve each of the two columns and rows once.
         let (i0, i1) = (self.s.resolve(i), self.s.resolve(i.saturating_add(1)));
@@ -89,6 +98,21 @@ impl Texture {
             _ => self.wrap.border,
         };
         [at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1)]
+    }
+
+    /// The 2×2 block at `(i, j)` when it lies inside the texture, with one bounds check: the
+    /// slice from `(i, j)` to `(i+1, j+1)` fits exactly when `0 ≤ j < height − 1` (a negative
+    /// `j` is a huge row) given `0 ≤ i < width − 1`.
+    #[inline(always)]
+    fn inside_2x2(&self, i: i32, j: i32) -> Option<[Rgba; 4]> {
+        let w = self.image.width();
+        if (i as u32) >= w - 1 {
+            return None;
+        }
+        let w = w as usize;
+        let k = (j as u32) as usize * w + i as usize;
+        let block = self.image.texels().get(k..k + w + 2)?;
+        Some([block[0], block[1], block[w], block[w + 1]])
     }
 }
 
@@ -203,23 +227,27 @@ mod tests {
     }
 
     #[test]
-    fn fetch_2x2_equals_four_fetches_everywhere() {
+    fn fetch_and_fetch_2x2_equal_the_wrap_definition_everywhere() {
         let img = Image::from_fn(4, 3, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
         for wrap in Wrap::ALL {
-            let tex = Texture::new(img.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
+            let mode = WrapMode::uniform(wrap).with_border(Vec4::splat(0.5));
+            let tex = Texture::new(img.clone(), mode);
+            // The definition: Wrap::resolve per axis, border colour otherwise.
+            let want = |i: i32, j: i32| match (wrap.resolve(i, 4), wrap.resolve(j, 3)) {
+                (Some(i), Some(j)) => img.get(i, j),
+                _ => mode.border,
+            };
             for j in -4..6 {
                 for i in -5..7 {
                     let mut p = CountingProbe::new();
                     let q = tex.fetch_2x2(i, j, &mut p);
-                    let mut n = crate::probe::NoProbe;
-                    let r = [
-                        tex.fetch(i, j, &mut n),
-                        tex.fetch(i + 1, j, &mut n),
-                        tex.fetch(i, j + 1, &mut n),
-                        tex.fetch(i + 1, j + 1, &mut n),
-                    ];
-                    assert_eq!(q, r, "wrap {wrap} at ({i},{j})");
-                    assert_eq!(p.pending_texel_reads(), 4);
+                    assert_eq!(
+                        q,
+                        [want(i, j), want(i + 1, j), want(i, j + 1), want(i + 1, j + 1)],
+                        "{wrap} ({i},{j})"
+                    );
+                    assert_eq!(tex.fetch(i, j, &mut p), want(i, j), "{wrap} ({i},{j})");
+                    assert_eq!(p.pending_texel_reads(), 5);
                 }
             }
         }
