@@ -4,12 +4,9 @@
 use glam::DVec2;
 
 use crate::error::{Error, Result};
-use crate::mapping::homography::collinear;
+// The non-singularity bound is the homography's, applied to the 2×2 part.
+use crate::mapping::homography::{collinear, MIN_HADAMARD_RATIO};
 use crate::mapping::{Footprint, Homography, Mapping};
-
-/// Smallest Hadamard ratio `|det| / Π‖row‖` of the 2×2 part (or over columns, whichever is
-/// larger) that counts as non-singular; the same bound as [`Homography::from_rows`].
-const MIN_HADAMARD_RATIO: f64 = 1e-12;
 
 /// Affine map `x' = m00 x + m01 y + m02`, `y' = m10 x + m11 y + m12`, rows stored row-major
 /// (OpenCV's `warpAffine` 2×3 layout).

@@ -10,7 +10,7 @@ use crate::mapping::{Footprint, Mapping};
 /// as non-singular. Scale-free: `k·H` has the same ratio for every `k ≠ 0`; using the better of
 /// rows and columns keeps large translations (or large perspective terms) from counting as
 /// near-singular.
-const MIN_HADAMARD_RATIO: f64 = 1e-12;
+pub(crate) const MIN_HADAMARD_RATIO: f64 = 1e-12;
 
 /// Below this sine of a triangle's largest angle, three points count as collinear.
 const MIN_SINE: f64 = 1e-10;
