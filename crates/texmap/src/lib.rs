@@ -13,6 +13,7 @@
 //! - [`filter`]: access functions that turn a footprint into a filtered colour, chosen at run
 //!   time by name ([`filter::FilterKind`]).
 //! - [`scan`]: screen-order scanning that hands each pixel's footprint to a filter.
+//! - [`kernel`]: the filter kernels (box to Lanczos) and their lookup tables.
 //! - [`io`] and [`color`]: files in and out, sRGB transfer functions.
 //!
 //! Conventions, fixed once: pixel and texel centres at `+0.5`; full pixel-to-pixel
@@ -23,6 +24,7 @@ pub mod compare;
 pub mod error;
 pub mod filter;
 pub mod io;
+pub mod kernel;
 pub mod mapping;
 pub mod prefilter;
 pub mod probe;

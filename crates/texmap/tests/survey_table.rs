@@ -5,11 +5,10 @@
 
 mod common;
 
-use glam::{DVec2, Vec4};
 use texmap::filter::FilterKind;
 use texmap::mapping::{Homography, Mapping};
 use texmap::scan::{self, Target};
-use texmap::{scene, Image, Texture, Wrap, WrapMode};
+use texmap::{scene, Texture, Wrap, WrapMode};
 
 fn kind(name: &str) -> FilterKind {
     name.parse().unwrap_or_else(|e| panic!("{name}: {e}"))
@@ -62,6 +61,14 @@ fn structure_memory_matches_the_survey_memory_column() {
         ("sat", 2.0, 4.0),
         ("sat-bilinear", 2.0, 4.0),
         ("repeated-2", 2.0, 6.0),
+        // The direct methods read the texture itself (supersample) or, for their texel budget,
+        // a pyramid; the EWA family and feline read the pyramid.
+        ("supersample", 1.0, 1.0),
+        ("catmull", 1.33, 1.3334),
+        ("ewa", 1.33, 1.3334),
+        ("ewa-mip", 1.33, 1.3334),
+        ("feline", 1.33, 1.3334),
+        ("stochastic", 1.33, 1.3334),
     ] {
         let filter = kind(name).build(&texture).unwrap();
         let ratio = filter.structure_bytes() as f64 / texture.image().memory_bytes() as f64;
@@ -69,52 +76,10 @@ fn structure_memory_matches_the_survey_memory_column() {
     }
 }
 
-/// A supersampled reference of the figure-5 scene: 16×16 stratified samples per pixel mapped
-/// exactly through the homography, bilinear reconstruction of the base texture, box pixel
-/// filter (the ideal image up to the reconstruction filter).
-fn reference(scene: &scene::Scene) -> Image {
-    const N: u32 = 16;
-    let bilinear = FilterKind::Bilinear.build(&scene.texture).unwrap();
-    let texmap::filter::AnyFilter::Bilinear(bilinear) = bilinear else { unreachable!() };
-    let mut probe = texmap::NoProbe;
-    Image::from_fn(scene.width, scene.height, |x, y| {
-        let mut sum = Vec4::ZERO;
-        for j in 0..N {
-            for i in 0..N {
-                let p = DVec2::new(
-                    f64::from(x) + (f64::from(i) + 0.5) / f64::from(N),
-                    f64::from(y) + (f64::from(j) + 0.5) / f64::from(N),
-                );
-                sum += match scene.mapping.texture_point(p.x, p.y) {
-                    Some(t) => bilinear.at(t.x as f32, t.y as f32, &mut probe),
-                    None => scene.texture.wrap().border,
-                };
-            }
-        }
-        sum / (N * N) as f32
-    })
-    .unwrap()
-}
-
-/// RMS difference of the green channel over rows `rows` (green: the checkerboard is gray, so one
-/// channel is the whole signal and the sky is excluded by choosing rows below the horizon).
-fn rms(a: &Image, b: &Image, rows: std::ops::Range<u32>) -> f64 {
-    let mut sum = 0.0;
-    let mut n = 0.0;
-    for y in rows {
-        for x in 0..a.width() {
-            let d = f64::from(a.get(x, y).y - b.get(x, y).y);
-            sum += d * d;
-            n += 1.0;
-        }
-    }
-    (sum / n).sqrt()
-}
-
 #[test]
 fn prefiltering_reduces_aliasing_and_rectangles_blur_less_than_trilinear() {
     let scene = scene::figure5(256, 192).unwrap();
-    let reference = reference(&scene);
+    let reference = common::supersampled_reference(&scene);
     let target = Target::new(scene.width, scene.height).with_border(scene.texture.wrap().border);
     let render = |name: &str| {
         let filter = kind(name).build(&scene.texture).unwrap();
@@ -122,7 +87,7 @@ fn prefiltering_reduces_aliasing_and_rectangles_blur_less_than_trilinear() {
     };
     // The horizon is at row 24; the distant half is rows 25..96.
     let distant = 25..96;
-    let error = |name: &str| rms(&render(name), &reference, distant.clone());
+    let error = |name: &str| common::rms_rows(&render(name), &reference, distant.clone());
     let aliased = error("point").min(error("bilinear"));
     let prefiltered = [
         "mip-point",
@@ -134,6 +99,13 @@ fn prefiltering_reduces_aliasing_and_rectangles_blur_less_than_trilinear() {
         "repeated-2",
         "repeated-3",
         "glassner",
+        "catmull",
+        "blinn-newell",
+        "feibush",
+        "gangnet",
+        "ewa",
+        "ewa-mip",
+        "feline",
     ];
     let errors: Vec<(&str, f64)> = prefiltered.iter().map(|&name| (name, error(name))).collect();
     for (name, e) in &errors {
@@ -152,17 +124,29 @@ fn prefiltering_reduces_aliasing_and_rectangles_blur_less_than_trilinear() {
         })
         .collect();
     let band = fp_rows[0]..fp_rows[fp_rows.len() - 1] + 1;
-    let band_error = |name: &str| rms(&render(name), &reference, band.clone());
+    let band_error = |name: &str| common::rms_rows(&render(name), &reference, band.clone());
     let tri = band_error("trilinear");
-    let errors: Vec<(&str, f64)> =
-        ["sat", "sat-bilinear", "ripmap", "repeated-2", "glassner", "mip-bilinear"]
-            .iter()
-            .map(|&name| (name, band_error(name)))
-            .collect();
+    let errors: Vec<(&str, f64)> = [
+        "sat",
+        "sat-bilinear",
+        "ripmap",
+        "repeated-2",
+        "glassner",
+        "mip-bilinear",
+        "ewa",
+        "ewa-mip",
+        "feline",
+    ]
+    .iter()
+    .map(|&name| (name, band_error(name)))
+    .collect();
     for (name, e) in &errors {
         eprintln!("{name}: anisotropic band {band:?} RMS error {e:.4} (trilinear {tri:.4})");
     }
-    for (name, e) in errors.into_iter().take(3) {
+    // The rectangles and the ellipses; the others are printed for the record (mip-bilinear is
+    // a square too, repeated-2 and glassner trade sharpness for their kernels).
+    let asserted = ["sat", "sat-bilinear", "ripmap", "ewa", "ewa-mip", "feline"];
+    for (name, e) in errors.into_iter().filter(|(name, _)| asserted.contains(name)) {
         assert!(e < 0.9 * tri, "{name}: {e:.4} does not blur clearly less than trilinear's {tri:.4}");
     }
 }

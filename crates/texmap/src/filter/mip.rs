@@ -491,6 +491,54 @@ impl Filter for Trilinear {
     }
 }
 
+/// Isotropic trilinear probes at arbitrary points, for filters that combine several of them
+/// (`feline`). `sample` above is the same arithmetic for the footprint's centre.
+impl Trilinear {
+    /// Level `l` and weight `f ∈ [0, 1]` of level `l + 1` for a probe of squared diameter `d2`
+    /// in level-0 texels (`λ = ½·log2 d2` clamped to the pyramid, as [`fractional_level`]).
+    #[inline(always)]
+    pub(crate) fn probe_level(&self, d2: f32) -> (usize, f32) {
+        fractional_level(d2, self.levels.top, self.levels.top_d2)
+    }
+
+    /// Level-0 point `(u, v)` in the texel coordinates of levels `l` and `l + 1`: lanes
+    /// `(u_l, v_l, u_{l+1}, v_{l+1})`, periodic axes reduced by whole periods first. A filter
+    /// may add offsets already scaled by [`Trilinear::probe_scale`] to these lanes.
+    #[inline(always)]
+    pub(crate) fn probe_lanes(&self, l: usize, u: f32, v: f32) -> Vec4 {
+        self.levels.periods.reduce(u, v) * self.levels.pair_scale[l % MAX_LEVELS]
+    }
+
+    /// `(su_l, sv_l, su_{l+1}, sv_{l+1})`: what multiplies a level-0 offset for the lanes of
+    /// [`Trilinear::probe_lanes`].
+    #[inline(always)]
+    pub(crate) fn probe_scale(&self, l: usize) -> Vec4 {
+        self.levels.pair_scale[l % MAX_LEVELS]
+    }
+}
+
+/// Trilinear interpolation between levels `fine` and `coarse` (weight `f` of `coarse`, as
+/// [`fractional_level`] gives it) at lanes `(u_l, v_l, u_{l+1}, v_{l+1})` in their texel
+/// coordinates ([`Trilinear::probe_lanes`]): 8 reads and 7 multiplies, 4 and 3 when `f` is 0.
+/// The arithmetic of [`Trilinear`]'s lookup, for filters that resolve the two levels once and
+/// probe them many times (`feline`).
+#[inline(always)]
+pub(crate) fn trilinear_between<P: Probe>(
+    (fine, coarse): (&Texture, &Texture),
+    f: f32,
+    lanes: Vec4,
+    probe: &mut P,
+) -> Rgba {
+    let (i, a) = bilinear_split(lanes);
+    let c0 = bilerp(fine.fetch_2x2(i[0], i[1], probe), a.x, a.y, probe);
+    if f == 0.0 {
+        return c0;
+    }
+    let c1 = bilerp(coarse.fetch_2x2(i[2], i[3], probe), a.z, a.w, probe);
+    probe.multiplies(1);
+    c0 + (c1 - c0) * f
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

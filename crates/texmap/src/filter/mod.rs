@@ -9,20 +9,40 @@
 //! themselves in [`REGISTRY`] and in [`AnyFilter`]; the scanner and the CLI need no change.
 
 mod bilinear;
+mod blinn_newell;
+mod catmull;
+mod direct;
+pub(crate) mod ellipse;
+mod ewa;
+mod feibush;
+mod feline;
+mod gangnet;
 mod glassner;
 mod mip;
+mod options;
 mod point;
+pub(crate) mod random;
 mod repeated;
 mod ripmap;
 mod sat;
+mod stochastic;
+mod supersample;
 
 pub use self::bilinear::Bilinear;
+pub use self::blinn_newell::{BlinnNewell, BlinnNewellOptions};
+pub use self::catmull::{Catmull, CatmullOptions};
+pub use self::ewa::{Ewa, EwaMip, EwaMipOptions, EwaOptions};
+pub use self::feibush::{Feibush, FeibushOptions};
+pub use self::feline::{Feline, FelineOptions, ProbeLayout};
+pub use self::gangnet::{Gangnet, GangnetOptions};
 pub use self::glassner::{Glassner, GlassnerOptions};
 pub use self::mip::{LevelMeasure, MipBilinear, MipPoint, NearestLevelOptions, Trilinear, TrilinearOptions};
 pub use self::point::Point;
 pub use self::repeated::{Repeated, RepeatedOptions, WidthRule};
 pub use self::ripmap::{RipExtent, RipMapFilter, RipMapFilterOptions};
 pub use self::sat::{Sat, SatBilinear, SatBilinearOptions, SatOptions};
+pub use self::stochastic::{Stochastic, StochasticOptions};
+pub use self::supersample::{SamplePattern, Supersample, SupersampleOptions};
 
 use std::fmt;
 use std::str::FromStr;
@@ -88,6 +108,33 @@ pub enum FilterKind {
     Repeated(u8),
     /// Glassner's variance-adaptive refinement of the summed-area rectangle.
     Glassner,
+    /// N×N samples per pixel mapped exactly, bilinear at the base level (uniform, jittered or
+    /// adaptive).
+    Supersample,
+    /// Catmull's unweighted average over the pixel's quadrilateral pre-image.
+    Catmull,
+    /// Blinn & Newell's 2-pixel pyramid filter on the tangent parallelogram.
+    BlinnNewell,
+    /// Feibush, Levoy & Cook: texels mapped back to screen, weighted by a screen-space kernel.
+    Feibush,
+    /// Gangnet, Perny & Coueignoux: screen-aligned supersampling with truncated-sinc weights.
+    Gangnet,
+    /// Greene & Heckbert's elliptical weighted average on the base level (unbounded cost
+    /// unless budgeted).
+    Ewa,
+    /// EWA on the pyramid with an anisotropy clamp: texmap's default.
+    EwaMip,
+    /// Feline: trilinear probes along the ellipse's major axis (McCormack et al. 1999).
+    Feline,
+    /// Stochastic filtering: a few texels drawn from the EWA footprint's Gaussian.
+    Stochastic,
+}
+
+impl Default for FilterKind {
+    /// [`FilterKind::EwaMip`].
+    fn default() -> Self {
+        FilterKind::EwaMip
+    }
 }
 
 /// The filters shown by default (`texmap filters`, `texmap compare`), in the survey's order.
@@ -104,7 +151,47 @@ pub const REGISTRY: &[FilterKind] = &[
     FilterKind::Repeated(2),
     FilterKind::Repeated(3),
     FilterKind::Glassner,
+    FilterKind::Supersample,
+    FilterKind::Catmull,
+    FilterKind::BlinnNewell,
+    FilterKind::Feibush,
+    FilterKind::Gangnet,
+    FilterKind::Ewa,
+    FilterKind::EwaMip,
+    FilterKind::Feline,
+    FilterKind::Stochastic,
 ];
+
+/// The default texel budget of one lookup of a direct method (`catmull`, `blinn-newell`,
+/// `feibush`, `ewa`): 65 536 texels (a 256² block); `gangnet` has its own,
+/// [`GangnetOptions::DEFAULT_MAX_TEXELS`] (4096). A footprint that would touch more is
+/// evaluated on the finest pyramid level where it fits: each level quarters the count.
+pub const DEFAULT_MAX_TEXELS: u32 = 65_536;
+
+/// The pyramid level a direct method works on to keep a lookup within `max_texels`: the
+/// smallest `l` with `texels_at_level0 / 4^l ≤ max_texels`, at most `top`; 0 when
+/// `max_texels` is `None` (unbounded, the caller asked for it) or the footprint fits.
+///
+/// `texels_at_level0` is the method's own count of what it would touch at level 0 (its
+/// bounding box, or its sample grid); each level quarters it.
+#[inline]
+pub(crate) fn budget_level(texels_at_level0: f64, max_texels: Option<u32>, top: usize) -> usize {
+    let Some(max) = max_texels else { return 0 };
+    let max = f64::from(max.max(1));
+    // NaN fits (it is no count at all).
+    if texels_at_level0.is_nan() || texels_at_level0 <= max {
+        return 0;
+    }
+    if !texels_at_level0.is_finite() {
+        return top;
+    }
+    // ceil(log4(texels / max)), then one more if rounding left it over budget.
+    let mut l = ((texels_at_level0 / max).log2() / 2.0).ceil().max(0.0) as usize;
+    while l < top && texels_at_level0 / 4f64.powi(l as i32) > max {
+        l += 1;
+    }
+    l.min(top)
+}
 
 /// `repeated-n` names for the supported orders (index `n - 1`).
 const REPEATED_NAMES: [&str; RepeatedIntegral::MAX_ORDER as usize] =
@@ -127,6 +214,24 @@ pub struct FilterOptions {
     pub repeated: RepeatedOptions,
     /// `glassner`: the variance threshold and the refinement bounds.
     pub glassner: GlassnerOptions,
+    /// `supersample`: pattern, rate, pixel filter.
+    pub supersample: SupersampleOptions,
+    /// `catmull`.
+    pub catmull: CatmullOptions,
+    /// `blinn-newell`.
+    pub blinn_newell: BlinnNewellOptions,
+    /// `feibush`.
+    pub feibush: FeibushOptions,
+    /// `gangnet`.
+    pub gangnet: GangnetOptions,
+    /// `ewa`.
+    pub ewa: EwaOptions,
+    /// `ewa-mip`.
+    pub ewa_mip: EwaMipOptions,
+    /// `feline`.
+    pub feline: FelineOptions,
+    /// `stochastic`.
+    pub stochastic: StochasticOptions,
 }
 
 impl FilterKind {
@@ -150,6 +255,15 @@ impl FilterKind {
                 REPEATED_NAMES.get(usize::from(n).wrapping_sub(1)).copied().unwrap_or("repeated-?")
             }
             FilterKind::Glassner => "glassner",
+            FilterKind::Supersample => "supersample",
+            FilterKind::Catmull => "catmull",
+            FilterKind::BlinnNewell => "blinn-newell",
+            FilterKind::Feibush => "feibush",
+            FilterKind::Gangnet => "gangnet",
+            FilterKind::Ewa => "ewa",
+            FilterKind::EwaMip => "ewa-mip",
+            FilterKind::Feline => "feline",
+            FilterKind::Stochastic => "stochastic",
         }
     }
 
@@ -168,6 +282,15 @@ impl FilterKind {
             FilterKind::Repeated(3) => "repeated integration, order 3: quadratic B-spline over the rectangle; 16 reads",
             FilterKind::Repeated(_) => "repeated integration of order n: order-n B-spline over the rectangle; (n+1)^2 reads",
             FilterKind::Glassner => "summed-area rectangle refined toward the exact quad where local variance is high (Glassner 1986)",
+            FilterKind::Supersample => "NxN samples per pixel mapped exactly, bilinear at level 0; uniform, jittered or adaptive (Lee, Redner & Uselton 1985)",
+            FilterKind::Catmull => "unweighted average of the texels inside the pixel's quadrilateral pre-image (Catmull 1974)",
+            FilterKind::BlinnNewell => "2-pixel screen pyramid filter distorted onto the texture parallelogram (Blinn & Newell 1976)",
+            FilterKind::Feibush => "texels of the bounding rectangle mapped to screen and weighted by a kernel table (Feibush, Levoy & Cook 1980)",
+            FilterKind::Gangnet => "screen-aligned supersampling grid from the longest diagonal, truncated-sinc weights (Gangnet et al. 1982)",
+            FilterKind::Ewa => "elliptical weighted average on level 0 (Greene & Heckbert 1986); cost grows with the ellipse area",
+            FilterKind::EwaMip => "EWA on the pyramid, level from the minor axis, anisotropy clamp 16 (Greene); the default",
+            FilterKind::Feline => "trilinear probes along the ellipse's major axis, Gaussian weights (McCormack et al. 1999)",
+            FilterKind::Stochastic => "a few texels drawn from the EWA footprint's Gaussian (Pharr et al. 2024); noisy, unbiased",
         }
     }
 
@@ -224,6 +347,31 @@ impl FilterKind {
                 let rest = |f: f32| progress(0.5 + 0.5 * f);
                 let squares = Arc::new(SummedSquaresTable::build(texture, &rest)?);
                 AnyFilter::Glassner(Glassner::from_tables(sums, squares, &options.glassner)?)
+            }
+            FilterKind::Supersample => {
+                AnyFilter::Supersample(Supersample::new(texture, &options.supersample)?)
+            }
+            FilterKind::Catmull => {
+                AnyFilter::Catmull(Catmull::with_progress(texture, &options.catmull, progress)?)
+            }
+            FilterKind::BlinnNewell => {
+                AnyFilter::BlinnNewell(BlinnNewell::with_progress(texture, &options.blinn_newell, progress)?)
+            }
+            FilterKind::Feibush => {
+                AnyFilter::Feibush(Feibush::with_progress(texture, &options.feibush, progress)?)
+            }
+            FilterKind::Gangnet => {
+                AnyFilter::Gangnet(Gangnet::with_progress(texture, &options.gangnet, progress)?)
+            }
+            FilterKind::Ewa => AnyFilter::Ewa(Ewa::with_progress(texture, &options.ewa, progress)?),
+            FilterKind::EwaMip => {
+                AnyFilter::EwaMip(EwaMip::with_progress(texture, &options.ewa_mip, progress)?)
+            }
+            FilterKind::Feline => {
+                AnyFilter::Feline(Feline::with_progress(texture, &options.feline, progress)?)
+            }
+            FilterKind::Stochastic => {
+                AnyFilter::Stochastic(Stochastic::with_progress(texture, &options.stochastic, progress)?)
             }
         })
     }
@@ -282,6 +430,24 @@ pub enum AnyFilter<'t> {
     Repeated(Repeated),
     /// See [`Glassner`].
     Glassner(Glassner),
+    /// See [`Supersample`].
+    Supersample(Supersample<'t>),
+    /// See [`Catmull`].
+    Catmull(Catmull),
+    /// See [`BlinnNewell`].
+    BlinnNewell(BlinnNewell),
+    /// See [`Feibush`].
+    Feibush(Feibush),
+    /// See [`Gangnet`].
+    Gangnet(Gangnet),
+    /// See [`Ewa`].
+    Ewa(Ewa),
+    /// See [`EwaMip`].
+    EwaMip(EwaMip),
+    /// See [`Feline`].
+    Feline(Feline),
+    /// See [`Stochastic`].
+    Stochastic(Stochastic),
 }
 
 /// `$body` with `$f` bound to the concrete filter inside `$any`.
@@ -298,6 +464,15 @@ macro_rules! with_filter {
             AnyFilter::SatBilinear($f) => $body,
             AnyFilter::Repeated($f) => $body,
             AnyFilter::Glassner($f) => $body,
+            AnyFilter::Supersample($f) => $body,
+            AnyFilter::Catmull($f) => $body,
+            AnyFilter::BlinnNewell($f) => $body,
+            AnyFilter::Feibush($f) => $body,
+            AnyFilter::Gangnet($f) => $body,
+            AnyFilter::Ewa($f) => $body,
+            AnyFilter::EwaMip($f) => $body,
+            AnyFilter::Feline($f) => $body,
+            AnyFilter::Stochastic($f) => $body,
         }
     };
 }
@@ -316,6 +491,15 @@ impl AnyFilter<'_> {
             AnyFilter::SatBilinear(_) => FilterKind::SatBilinear,
             AnyFilter::Repeated(f) => FilterKind::Repeated(f.order() as u8),
             AnyFilter::Glassner(_) => FilterKind::Glassner,
+            AnyFilter::Supersample(_) => FilterKind::Supersample,
+            AnyFilter::Catmull(_) => FilterKind::Catmull,
+            AnyFilter::BlinnNewell(_) => FilterKind::BlinnNewell,
+            AnyFilter::Feibush(_) => FilterKind::Feibush,
+            AnyFilter::Gangnet(_) => FilterKind::Gangnet,
+            AnyFilter::Ewa(_) => FilterKind::Ewa,
+            AnyFilter::EwaMip(_) => FilterKind::EwaMip,
+            AnyFilter::Feline(_) => FilterKind::Feline,
+            AnyFilter::Stochastic(_) => FilterKind::Stochastic,
         }
     }
 
@@ -375,6 +559,18 @@ mod tests {
         assert!(err.starts_with("filter:") && err.contains("point") && err.contains("trilinear"), "{err}");
         assert!("repeated-9".parse::<FilterKind>().is_err());
         assert!("repeated-0".parse::<FilterKind>().is_err());
+    }
+
+    #[test]
+    fn budget_level_quarters_per_level() {
+        assert_eq!(budget_level(1e12, None, 10), 0);
+        assert_eq!(budget_level(100.0, Some(100), 10), 0);
+        assert_eq!(budget_level(101.0, Some(100), 10), 1);
+        assert_eq!(budget_level(400.0, Some(100), 10), 1);
+        assert_eq!(budget_level(401.0, Some(100), 10), 2);
+        assert_eq!(budget_level(1e30, Some(100), 10), 10);
+        assert_eq!(budget_level(f64::INFINITY, Some(100), 10), 10);
+        assert_eq!(budget_level(f64::NAN, Some(100), 10), 0);
     }
 
     #[test]

@@ -79,6 +79,55 @@ impl Texture {
         }
     }
 
+    /// Texels `(i0, j), (i0 + 1, j), …, (i1, j)` in order, wrap modes applied, each passed to
+    /// `f`; reports `i1 − i0 + 1` reads (none when `i1 < i0`). Equal to a [`Texture::fetch`]
+    /// per texel, with the row resolved once and a slice walk when the span is inside the
+    /// texture (or one period of a repeating axis): the access path of the direct filters.
+    #[inline(always)]
+    pub fn fetch_row<P: Probe>(&self, i0: i32, i1: i32, j: i32, probe: &mut P, mut f: impl FnMut(Rgba)) {
+        if i1 < i0 {
+            return;
+        }
+        let count = (i64::from(i1) - i64::from(i0) + 1) as u64;
+        probe.texel_reads(count.min(u64::from(u32::MAX)) as u32);
+        let w = self.image.width();
+        let Some(row) = self.t.resolve(j) else {
+            for _ in 0..count {
+                f(self.wrap.border);
+            }
+            return;
+        };
+        let start = row as usize * w as usize;
+        let texels = &self.image.texels()[start..start + w as usize];
+        // Inside as given, or after moving a periodic span by whole periods.
+        let r0 = self.s.reduce(i0);
+        let r1 = i64::from(r0) + count as i64 - 1;
+        if r0 >= 0 && r1 < i64::from(w) {
+            texels[r0 as usize..=r1 as usize].iter().for_each(|&t| f(t));
+            return;
+        }
+        if self.s.wrap == Wrap::Repeat && (0..w as i32).contains(&r0) {
+            // Walk the period with a wrapping index.
+            let mut k = r0 as u32;
+            for _ in 0..count {
+                f(texels[k as usize]);
+                k += 1;
+                if k == w {
+                    k = 0;
+                }
+            }
+            return;
+        }
+        let mut i = i0;
+        for _ in 0..count {
+            f(match self.s.resolve(i) {
+                Some(k) => texels[k as usize],
+                None => self.wrap.border,
+            });
+            i = i.wrapping_add(1);
+        }
+    }
+
     /// [`Texture::fetch_2x2`] for blocks not inside the texture as given (kept apart so the
     /// compiler can keep it out of the hot loops that inline the fast path).
     #[inline]
@@ -252,4 +301,31 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn fetch_row_equals_fetch_per_texel() {
+        let img = Image::from_fn(5, 3, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
+        for s in Wrap::ALL {
+            for t in Wrap::ALL {
+                let mode = WrapMode { s, t, border: Vec4::splat(0.5) };
+                let tex = Texture::new(img.clone(), mode);
+                for j in [-4, -1, 0, 2, 3, 7] {
+                    for i0 in [-13, -6, -1, 0, 2, 4, 5, 9, 1 << 29] {
+                        for len in [0, 1, 3, 5, 6, 17] {
+                            let i1 = i0 + len - 1;
+                            let mut p = CountingProbe::new();
+                            let mut got = Vec::new();
+                            tex.fetch_row(i0, i1, j, &mut p, |t| got.push(t));
+                            let want: Vec<Rgba> = (i0..=i1).map(|i| tex.fetch(i, j, &mut NoCount)).collect();
+                            assert_eq!(got, want, "{s}/{t} row {j} from {i0} len {len}");
+                            assert_eq!(p.pending_texel_reads(), len.max(0) as u64);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A probe that ignores everything (the crate's `NoProbe`, named locally for clarity).
+    use crate::probe::NoProbe as NoCount;
 }

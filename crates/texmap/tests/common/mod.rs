@@ -136,3 +136,58 @@ fn receding_trapezoid() -> impl Strategy<Value = [DVec2; 4]> {
             maybe_reverse(local.map(|p| DVec2::new(cx, cy) + r.rotate(p)), reverse)
         })
 }
+
+/// The figure-5 reference: 16×16 stratified samples per pixel mapped exactly through the
+/// scene's homography, bilinear reconstruction of the base texture, box pixel filter (the ideal
+/// image up to the reconstruction filter).
+pub fn supersampled_reference(scene: &texmap::scene::Scene) -> Image {
+    use texmap::Mapping;
+    const N: u32 = 16;
+    let bilinear = texmap::filter::FilterKind::Bilinear.build(&scene.texture).unwrap();
+    let texmap::filter::AnyFilter::Bilinear(bilinear) = bilinear else { unreachable!() };
+    let mut probe = texmap::NoProbe;
+    Image::from_fn(scene.width, scene.height, |x, y| {
+        let mut sum = Vec4::ZERO;
+        for j in 0..N {
+            for i in 0..N {
+                let p = DVec2::new(
+                    f64::from(x) + (f64::from(i) + 0.5) / f64::from(N),
+                    f64::from(y) + (f64::from(j) + 0.5) / f64::from(N),
+                );
+                sum += match scene.mapping.texture_point(p.x, p.y) {
+                    Some(t) => bilinear.at(t.x as f32, t.y as f32, &mut probe),
+                    None => scene.texture.wrap().border,
+                };
+            }
+        }
+        sum / (N * N) as f32
+    })
+    .unwrap()
+}
+
+/// RMS difference of the green channel over rows `rows` (the checkerboard scenes are gray, so
+/// one channel is the whole signal; choosing rows below the horizon excludes the sky).
+pub fn rms_rows(a: &Image, b: &Image, rows: std::ops::Range<u32>) -> f64 {
+    let (mut sum, mut n) = (0.0, 0.0);
+    for y in rows {
+        for x in 0..a.width() {
+            sum += f64::from(a.get(x, y).y - b.get(x, y).y).powi(2);
+            n += 1.0;
+        }
+    }
+    (sum / n).sqrt()
+}
+
+/// Root-mean-square difference of the colour channels over the whole image.
+pub fn rmse(a: &Image, b: &Image) -> f64 {
+    let sum: f64 = a
+        .texels()
+        .iter()
+        .zip(b.texels())
+        .map(|(x, y)| {
+            let d = (*x - *y).truncate().as_dvec3();
+            d.dot(d)
+        })
+        .sum();
+    (sum / (3 * a.texels().len()) as f64).sqrt()
+}

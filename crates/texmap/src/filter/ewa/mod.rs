@@ -1,0 +1,228 @@
+//! The elliptical weighted average (Greene & Heckbert 1986; survey, "Direct Convolution" and
+//! "EWA on pyramid"; ALGORITHMS.md §2.2, §3): [`Ewa`] on the base level, the survey's
+//! unbounded reference, and [`EwaMip`] on the pyramid, texmap's default.
+//!
+//! Both map a circular pixel (radius 1, footprint model (ii) of ALGORITHMS.md §0) to the
+//! ellipse `M = J Jᵀ`, add Heckbert's `+1` reconstruction term at the level they read, and sum
+//! the texels of each line's exact span of the ellipse (rows, or columns for ellipses taller
+//! than wide), weighted by the kernel's radial profile as a function of the quadratic form `Q`
+//! (no square root per texel): a polynomial in `Q` where one fits (the Gaussians, the box,
+//! Lanczos), otherwise [`crate::kernel::KernelTable`]'s table in `Q`.
+//!
+//! Files: `sum.rs` (one level's weighted sum), `weights.rs` (the weight function),
+//! `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
+
+mod pyramid;
+mod sum;
+mod weights;
+
+pub(crate) use self::pyramid::{check_max_anisotropy, EwaLevels, LevelPair, Plan, Role};
+pub use self::pyramid::{EwaMip, EwaMipOptions};
+pub(crate) use self::sum::{texel_at, texel_index};
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::filter::ellipse::Ellipse;
+use crate::filter::{budget_level, Filter, Pixel, DEFAULT_MAX_TEXELS};
+use crate::kernel::Kernel;
+use crate::mapping::{Footprint, Mapping};
+use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions};
+use crate::probe::Probe;
+use crate::texture::{Rgba, Texture, MAX_TEXELS};
+
+use self::sum::{accumulate, normalize, texel_bound};
+use self::weights::Weights;
+
+/// Options of [`Ewa`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EwaOptions {
+    /// The radial weight over the ellipse, its support mapped onto the ellipse; the Gaussian
+    /// `exp(−2 r²)` by default (rim weight `e^−2`).
+    pub kernel: Kernel,
+    /// The most texels one lookup may read ([`DEFAULT_MAX_TEXELS`] = 65 536 by default, at
+    /// least [`Ewa::MIN_TEXELS`]). A footprint whose ellipse would read more at level 0 is
+    /// evaluated, the same way, on the finest pyramid level where it fits. `None`: no budget
+    /// (exact level-0 EWA at any cost) up to the safety limit [`Ewa::SAFETY_TEXELS`].
+    pub max_texels: Option<u32>,
+    /// How the pyramid of the budget is built.
+    pub pyramid: PyramidOptions,
+}
+
+impl Default for EwaOptions {
+    fn default() -> Self {
+        Self {
+            kernel: Kernel::default(),
+            max_texels: Some(DEFAULT_MAX_TEXELS),
+            pyramid: PyramidOptions::default(),
+        }
+    }
+}
+
+impl EwaOptions {
+    /// Check every option.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] naming `kernel` or `max_texels`.
+    pub fn validate(&self) -> Result<()> {
+        self.kernel.validate()?;
+        if let Some(m) = self.max_texels {
+            if m < Ewa::MIN_TEXELS {
+                return Err(Error::invalid(
+                    "max_texels",
+                    format!(
+                        "{m} is below {}, the smallest ellipse's cost; use None for no budget",
+                        Ewa::MIN_TEXELS
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Greene & Heckbert's elliptical weighted average on the base texture: the survey's
+/// high-quality direct convolution, whose cost grows with the ellipse's area.
+///
+/// Conventions: `(u, v)` in level-0 texels with texel centres at `+½`; full pixel-to-pixel
+/// derivatives; the pixel is a disc of radius 1, its image the ellipse `M = J Jᵀ`. Each lookup
+/// adds the identity to `M` (Heckbert's `+1`: a one-texel Gaussian reconstruction, so magnified
+/// and edge-on footprints still cover texel centres), then sums the texels of each row's exact
+/// span of the ellipse `Q(d) = dᵀ M⁻¹ d < 1` around the centre (texel-centre coordinates
+/// `u − ½, v − ½`; rows, or columns when the ellipse is taller than wide), weighted by
+/// [`EwaOptions::kernel`] at `Q` (its support mapped onto the ellipse; within 2e-6 of the
+/// default Gaussian, 2e-5 for table kernels), and divides by the weight sum (f64 totals of
+/// f32 segment sums). Weights that cancel (`Σ w ≤ 0`, negative-lobed kernels on tiny
+/// ellipses) fall back to bilinear at the centre. Every wrap mode; periodic axes are reduced by
+/// whole periods first.
+///
+/// Cost: about `π a' b'` texel reads and as many multiplies (`a' = √(a²+1)`, `b' = √(b²+1)`
+/// the semi-axes after the `+1`): unbounded as the footprint grows (toward a horizon), which is
+/// why [`EwaOptions::max_texels`] exists. A lookup whose read bound `π a' b' + 2hu + 2hv + 1`
+/// exceeds it is evaluated on the finest pyramid level `l` where the bound fits (the ellipse
+/// scaled to the level by [`Pyramid::scale`] before the `+1`), so no lookup reads more than
+/// `max_texels`; when even the coarsest level does not fit, the coarsest texel under the centre
+/// is returned. A non-finite centre gives the border colour, a non-finite Jacobian the coarsest
+/// texel.
+#[derive(Clone, Debug)]
+pub struct Ewa {
+    /// The pyramid and its level scales (the anisotropy clamp there is unused: `ewa` has none).
+    levels: EwaLevels,
+    weights: Weights,
+    max_texels: f64,
+    options: EwaOptions,
+}
+
+impl Ewa {
+    /// The most texels one lookup reads even with `max_texels: None`: 2^28, the largest
+    /// texture texmap accepts, so a lookup always ends.
+    pub const SAFETY_TEXELS: u32 = MAX_TEXELS as u32;
+
+    /// The smallest accepted [`EwaOptions::max_texels`]: a zero footprint's ellipse (the `+1`
+    /// alone, a unit disc) already has a read bound of 9 texels.
+    pub const MIN_TEXELS: u32 = 16;
+
+    /// Build the filter (and the pyramid of its budget) for `texture`.
+    ///
+    /// # Errors
+    /// Invalid options ([`EwaOptions::validate`]); whatever [`Pyramid::build`] reports.
+    pub fn new(texture: &Texture, options: &EwaOptions) -> Result<Self> {
+        Self::with_progress(texture, options, no_progress())
+    }
+
+    /// [`Ewa::new`], reporting the pyramid build's progress.
+    ///
+    /// # Errors
+    /// As [`Ewa::new`].
+    pub fn with_progress(texture: &Texture, options: &EwaOptions, progress: Progress) -> Result<Self> {
+        options.validate()?;
+        let pyramid = Pyramid::build(texture, &options.pyramid, progress)?;
+        Self::from_pyramid(Arc::new(pyramid), options)
+    }
+
+    /// The filter over an existing (possibly shared) pyramid, whose level 0 is the texture;
+    /// `options.pyramid` is not used.
+    ///
+    /// # Errors
+    /// Invalid options ([`EwaOptions::validate`]).
+    pub fn from_pyramid(pyramid: Arc<Pyramid>, options: &EwaOptions) -> Result<Self> {
+        options.validate()?;
+        let max_texels = f64::from(options.max_texels.unwrap_or(Ewa::SAFETY_TEXELS).min(Ewa::SAFETY_TEXELS));
+        Ok(Self {
+            levels: EwaLevels::new(pyramid, 1.0),
+            weights: Weights::new(options.kernel),
+            max_texels,
+            options: *options,
+        })
+    }
+
+    /// The options the filter was built with.
+    pub fn options(&self) -> &EwaOptions {
+        &self.options
+    }
+
+    /// The pyramid of the budget (level 0 is the texture).
+    pub fn pyramid(&self) -> &Arc<Pyramid> {
+        self.levels.pyramid()
+    }
+
+    /// Bytes of the structure read: the pyramid (4/3 of the texture), which the budget needs.
+    pub fn structure_bytes(&self) -> usize {
+        self.levels.pyramid().memory_bytes()
+    }
+
+    /// The ellipse of level-0 ellipse `e` on level `l`, with the `+1`.
+    #[inline(always)]
+    fn on_level(&self, e: &Ellipse, l: usize) -> Ellipse {
+        let (su, sv) = self.levels.scale(l);
+        e.scaled(su, sv).plus_identity()
+    }
+
+    /// The finest level whose read bound fits the budget, if any.
+    #[cold]
+    #[inline(never)]
+    fn budget(&self, e: &Ellipse) -> Option<usize> {
+        let top = self.levels.top();
+        let fits = |l: usize| texel_bound(&self.on_level(e, l)) <= self.max_texels;
+        // A first guess from the area (which quarters per level), then the exact bounds.
+        let area = std::f64::consts::PI * e.det().sqrt();
+        let mut l = budget_level(area, Some(self.max_texels as u32), top);
+        while l > 0 && fits(l - 1) {
+            l -= 1;
+        }
+        while l <= top && !fits(l) {
+            l += 1;
+        }
+        (l <= top).then_some(l)
+    }
+}
+
+impl Filter for Ewa {
+    #[inline]
+    fn sample<M: Mapping + ?Sized, P: Probe>(
+        &self,
+        fp: &Footprint,
+        _pixel: &Pixel<'_, M>,
+        probe: &mut P,
+    ) -> Rgba {
+        let Some((u, v)) = self.levels.centre(fp) else { return self.levels.border() };
+        let e = Ellipse::from_footprint(fp);
+        if !e.is_finite() {
+            return self.levels.coarsest(u, v, probe);
+        }
+        // Level 0 unless the budget says otherwise.
+        let mut m = e.plus_identity();
+        let mut l = 0;
+        let fits = texel_bound(&m) <= self.max_texels;
+        if !fits {
+            let Some(level) = self.budget(&e) else { return self.levels.coarsest(u, v, probe) };
+            l = level;
+            m = self.on_level(&e, l);
+        }
+        let (u, v) = self.levels.to_level(l, u, v);
+        let (uc, vc) = (u - 0.5, v - 0.5);
+        let texture = self.levels.level(l);
+        let sums = accumulate(texture, &self.weights, &m, uc, vc, probe);
+        normalize(sums, texture, uc, vc, probe)
+    }
+}

@@ -1,0 +1,459 @@
+//! EWA on the image pyramid (Greene, in Greene & Heckbert 1986; survey, "EWA on pyramid";
+//! ALGORITHMS.md §3 "EWA on a pyramid", pbrt-v4's `MIPMap::EWA`): [`EwaMip`], and the level
+//! choice it shares with [`crate::filter::Stochastic`].
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::filter::ellipse::Ellipse;
+use crate::filter::ewa::sum::{accumulate, accumulate_small, normalize, normalize_small, texel_at};
+use crate::filter::ewa::weights::Weights;
+use crate::filter::mip::{fractional_level, top_d2, Periods};
+use crate::filter::{Filter, Pixel};
+use crate::kernel::Kernel;
+use crate::mapping::{Footprint, Mapping};
+use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVELS};
+use crate::probe::Probe;
+use crate::texture::{Rgba, Texture};
+
+/// Options of [`EwaMip`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EwaMipOptions {
+    /// How the pyramid is built (box, Williams, by default).
+    pub pyramid: PyramidOptions,
+    /// The radial weight over the ellipse, its support mapped onto the ellipse; the Gaussian
+    /// `exp(−2 r²)` by default (rim weight `e^−2`).
+    pub kernel: Kernel,
+    /// The largest major/minor axis ratio filtered as it is (16); more eccentric ellipses get
+    /// a wider minor axis (blur rather than alias). In `[1, 65536]`.
+    pub max_anisotropy: f32,
+}
+
+impl Default for EwaMipOptions {
+    fn default() -> Self {
+        Self { pyramid: PyramidOptions::default(), kernel: Kernel::default(), max_anisotropy: 16.0 }
+    }
+}
+
+/// Check `max_anisotropy` (shared with `stochastic`).
+pub(crate) fn check_max_anisotropy(n: f32) -> Result<f64> {
+    if !(n.is_finite() && (1.0..=EwaMip::MAX_ANISOTROPY).contains(&n)) {
+        return Err(Error::invalid(
+            "max_anisotropy",
+            format!("{n} must be a finite number in [1, {}]", EwaMip::MAX_ANISOTROPY),
+        ));
+    }
+    Ok(f64::from(n))
+}
+
+impl EwaMipOptions {
+    /// Check every option.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] naming `max_anisotropy` or `kernel`.
+    pub fn validate(&self) -> Result<()> {
+        check_max_anisotropy(self.max_anisotropy)?;
+        self.kernel.validate()?;
+        Ok(())
+    }
+}
+
+// --- The level choice -----------------------------------------------------------------------
+
+/// What one pyramid lookup does.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Plan {
+    /// The centre is not finite: the border colour.
+    Border,
+    /// Past the coarsest level (or a non-finite Jacobian): the coarsest level's texel at the
+    /// level-0 point `(u, v)`.
+    Coarsest { u: f64, v: f64 },
+    /// Levels `level` and `level + 1`, weighted `1 − coarse` and `coarse`.
+    Levels(LevelPair),
+}
+
+/// The footprint on the pyramid: the clamped ellipse and the two levels around `λ`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LevelPair {
+    /// Level-0 texel coordinates of the centre (texel-edge convention), periodic axes reduced.
+    pub u: f64,
+    /// See `u`.
+    pub v: f64,
+    /// The level-0 ellipse after the anisotropy clamp.
+    pub ellipse: Ellipse,
+    /// `⌊λ⌋`, 0 when magnifying; at most the coarsest level.
+    pub level: usize,
+    /// `frac(λ)`, the weight of `level + 1` (0 when magnifying).
+    pub coarse: f64,
+}
+
+/// Which of the pair a level is: the two have different size limits (see [`EwaLevels::ellipse`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Role {
+    Fine,
+    Coarse,
+}
+
+/// A shared pyramid with what EWA lookups need at hand.
+#[derive(Clone, Debug)]
+pub(crate) struct EwaLevels {
+    pyramid: Arc<Pyramid>,
+    periods: Periods,
+    /// `(W_l/W, H_l/H)` in f64.
+    scales: [(f64, f64); MAX_LEVELS],
+    /// Levels where a side has stopped halving (it reached one texel before the other side):
+    /// there an ellipse scaled from level 0 can be larger than `2^-l` of its size.
+    overgrown: [bool; MAX_LEVELS],
+    top: usize,
+    max_anisotropy: f64,
+    /// `1/N²`.
+    inverse_anisotropy2: f64,
+    /// `4^(top + 1)`: minor axes² from here on are past the coarsest level.
+    past_top_d2: f32,
+}
+
+impl EwaLevels {
+    pub(crate) fn new(pyramid: Arc<Pyramid>, max_anisotropy: f64) -> Self {
+        let base = pyramid.level(0);
+        let (w, h) = (f64::from(base.width()), f64::from(base.height()));
+        let periods = Periods::new(pyramid.wrap(), base.width(), base.height());
+        let mut scales = [(1.0, 1.0); MAX_LEVELS];
+        let mut overgrown = [false; MAX_LEVELS];
+        for (l, level) in pyramid.levels().iter().enumerate() {
+            let s = (f64::from(level.width()) / w, f64::from(level.height()) / h);
+            scales[l] = s;
+            let nominal = 0.5f64.powi(l as i32);
+            overgrown[l] = s.0 > nominal || s.1 > nominal;
+        }
+        let top = pyramid.len() - 1;
+        let inverse_anisotropy2 = 1.0 / (max_anisotropy * max_anisotropy);
+        Self {
+            pyramid,
+            periods,
+            scales,
+            overgrown,
+            top,
+            max_anisotropy,
+            inverse_anisotropy2,
+            past_top_d2: top_d2(top + 1),
+        }
+    }
+
+    pub(crate) fn pyramid(&self) -> &Arc<Pyramid> {
+        &self.pyramid
+    }
+
+    pub(crate) fn level(&self, l: usize) -> &Texture {
+        self.pyramid.level(l)
+    }
+
+    pub(crate) fn top(&self) -> usize {
+        self.top
+    }
+
+    pub(crate) fn border(&self) -> Rgba {
+        self.pyramid.wrap().border
+    }
+
+    /// The footprint's centre with periodic axes reduced to one period, in f64; `None` when
+    /// not finite.
+    #[inline(always)]
+    pub(crate) fn centre(&self, fp: &Footprint) -> Option<(f64, f64)> {
+        if !(fp.u.is_finite() && fp.v.is_finite()) {
+            return None;
+        }
+        let r = self.periods.reduce(fp.u, fp.v);
+        Some((f64::from(r.x), f64::from(r.y)))
+    }
+
+    /// Clamp the ellipse and choose the levels (Greene; pbrt-v4):
+    /// 1. widen the minor semi-axis `b` to at least `major / max_anisotropy`;
+    /// 2. `λ = log2 b`, the level where the minor axis is one texel (the fraction within 1e-5);
+    ///    `λ ≤ 0` is magnification (level 0 alone, the `+1` reconstructs);
+    /// 3. levels `⌊λ⌋` and `⌊λ⌋ + 1` blended by `frac(λ)`; a level past the coarsest one is the
+    ///    coarsest level's texel.
+    #[inline(always)]
+    pub(crate) fn plan(&self, fp: &Footprint) -> Plan {
+        let Some((u, v)) = self.centre(fp) else { return Plan::Border };
+        let e = Ellipse::from_footprint(fp);
+        if !e.is_finite() {
+            return Plan::Coarsest { u, v };
+        }
+        // The eigenvalues of M, the squared semi-axes (the small one from the determinant,
+        // which does not cancel).
+        let (p, d) = (e.m00 + e.m11, e.m00 - e.m11);
+        let major2 = 0.5 * (p + (d * d + 4.0 * e.m01 * e.m01).sqrt());
+        let minor2 = if major2 > 0.0 { e.det() / major2 } else { 0.0 };
+        // Clamp ellipse eccentricity: widen the minor axis to major/N, adding the difference
+        // along the minor eigenvector, M + k (major² I − M) with P = (major² I − M)/(major² −
+        // minor²) the projection onto it (no eigenvector, no square root).
+        let floor2 = major2 * self.inverse_anisotropy2;
+        let (ellipse, minor2) = if minor2 < floor2 {
+            let k = (floor2 - minor2) / (major2 - minor2);
+            let widened = Ellipse {
+                m00: e.m00 + k * (major2 - e.m00),
+                m01: e.m01 - k * e.m01,
+                m11: e.m11 + k * (major2 - e.m11),
+            };
+            (widened, floor2)
+        } else {
+            (e, minor2)
+        };
+        // Choose the level from the minor axis: λ = ½ log2 b², its integer part exact from the
+        // exponent bits, the fraction from trilinear's polynomial log2 (within 1e-5).
+        let (level, coarse) = fractional_level(minor2 as f32, self.top + 1, self.past_top_d2);
+        if level > self.top {
+            return Plan::Coarsest { u, v };
+        }
+        Plan::Levels(LevelPair { u, v, ellipse, level, coarse: f64::from(coarse) })
+    }
+
+    /// The level-0 ellipse `e` in level `l`'s texels, with the `+1` reconstruction term.
+    ///
+    /// On levels with a side that stopped halving ([`Self::overgrown`]) the scaled ellipse can
+    /// outgrow `2^-l` of its level-0 size; there it is shrunk uniformly to semi-axes of at most
+    /// `(2N, 2)` texels as the fine level of a pair and `(N, 1)` as the coarse one, the sizes
+    /// `λ` gives everywhere else, so [`EwaMip::max_texel_reads`] holds for every texture. (It
+    /// then spans more than the whole level along that axis; the shrink narrows it, and can
+    /// make `λ` crossing an integer visible on such textures.)
+    #[inline(always)]
+    pub(crate) fn ellipse(&self, e: &Ellipse, l: usize, role: Role) -> Ellipse {
+        let (su, sv) = self.scales[l];
+        let scaled = e.scaled(su, sv);
+        let scaled = if self.overgrown[l] { self.shrink(&scaled, role) } else { scaled };
+        scaled.plus_identity()
+    }
+
+    #[cold]
+    fn shrink(&self, e: &Ellipse, role: Role) -> Ellipse {
+        let axes = e.axes();
+        let (major, minor) = match role {
+            Role::Fine => (2.0 * self.max_anisotropy, 2.0),
+            Role::Coarse => (self.max_anisotropy, 1.0),
+        };
+        let k = (major / axes.major).min(minor / axes.minor).min(1.0);
+        if k.is_nan() {
+            return *e;
+        }
+        Ellipse { m00: e.m00 * k * k, m01: e.m01 * k * k, m11: e.m11 * k * k }
+    }
+
+    /// `(W_l/W, H_l/H)`: level-0 texel coordinates times this are level `l`'s.
+    #[inline(always)]
+    pub(crate) fn scale(&self, l: usize) -> (f64, f64) {
+        self.scales[l]
+    }
+
+    /// Level-0 texel-edge coordinates in level `l`'s texel-edge coordinates.
+    #[inline(always)]
+    pub(crate) fn to_level(&self, l: usize, u: f64, v: f64) -> (f64, f64) {
+        let (su, sv) = self.scales[l];
+        (u * su, v * sv)
+    }
+
+    /// The coarsest level's texel under the level-0 point `(u, v)`: 1 read.
+    #[inline]
+    pub(crate) fn coarsest<P: Probe>(&self, u: f64, v: f64, probe: &mut P) -> Rgba {
+        let (u, v) = self.to_level(self.top, u, v);
+        texel_at(self.level(self.top), u, v, probe)
+    }
+}
+
+// --- The filter -----------------------------------------------------------------------------
+
+/// Elliptical weighted average on the image pyramid (Greene; Greene & Heckbert 1986):
+/// texmap's default filter.
+///
+/// Conventions: `(u, v)` in level-0 texels with texel centres at `+½`; the Jacobian holds full
+/// pixel-to-pixel derivatives; the pixel is a disc of radius 1 whose image is the ellipse
+/// `M = J Jᵀ` (ALGORITHMS.md §2.2). Each lookup
+/// 1. widens the minor semi-axis to at least `major / max_anisotropy` (blur rather than alias);
+/// 2. takes `λ = log2 b` from the minor semi-axis `b` (level-0 texels); `λ ≤ 0` reads level 0
+///    alone (magnification: the `+1` reconstruction);
+/// 3. on levels `⌊λ⌋` and `⌊λ⌋ + 1`: scales the ellipse to the level ([`Pyramid::scale`],
+///    exact for odd sizes), adds the identity (Heckbert's `+1`: a one-texel Gaussian
+///    reconstruction, so semi-axes are at least a texel), and sums the texels of each line's
+///    exact span under it (rows, or columns for ellipses taller than wide; with polynomial
+///    weights, an ellipse whose bounding box is at most 16 × 16 texels sums that whole box,
+///    weight 0 outside the ellipse, with no per-line set-up), weighted by
+///    [`EwaMipOptions::kernel`] at `Q = dᵀ M⁻¹ d < 1` (a function of `Q`, no square root per
+///    texel; within 2e-6 of the default Gaussian), normalized by the weight sum;
+/// 4. blends the two by `frac(λ)`. A level past the coarsest returns the coarsest (1×1) texel
+///    under the centre, wrap modes applied (the texture's average, or the border).
+///
+/// Every wrap mode; periodic axes are reduced by whole periods first, so far-away coordinates
+/// keep their precision. A non-finite centre gives the border colour; a non-finite Jacobian the
+/// coarsest texel.
+///
+/// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
+/// coarse level half that; reads are bounded by [`EwaMip::max_texel_reads`] (436 for the default
+/// `N = 16`; the bounding-box path reads at most that bound's share for its level), about
+/// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on the line path, up to `4/π` times more
+/// (the box) on small ellipses: proportional to the eccentricity, as the survey says (figure 5
+/// at 1024×768: 50.6 reads a lookup on average, 304 at most; 39 with lines only, but the box
+/// skips the per-line square roots and rounding and is ~8% faster). One multiply per texel
+/// read, plus one per level and one for the blend.
+#[derive(Clone, Debug)]
+pub struct EwaMip {
+    levels: EwaLevels,
+    weights: Weights,
+    /// The most texels the small-ellipse path may read on the fine and the coarse level: the
+    /// terms `⌊R(2N, 2)⌋` and `⌊R(N, 1)⌋` of [`EwaMip::max_texel_reads`].
+    small_reads: [i32; 2],
+    options: EwaMipOptions,
+}
+
+impl EwaMip {
+    /// The largest accepted `max_anisotropy`: keeps every span below 2^18 texels (exact f32
+    /// offsets in the inner loop) and [`EwaMip::max_texel_reads`] far inside `u32`.
+    pub const MAX_ANISOTROPY: f32 = 65_536.0;
+
+    /// Build the pyramid of `texture` and the filter over it.
+    ///
+    /// # Errors
+    /// Invalid options ([`EwaMipOptions::validate`]); whatever [`Pyramid::build`] reports.
+    pub fn new(texture: &Texture, options: &EwaMipOptions) -> Result<Self> {
+        Self::with_progress(texture, options, no_progress())
+    }
+
+    /// [`EwaMip::new`], reporting the pyramid build's progress.
+    ///
+    /// # Errors
+    /// As [`EwaMip::new`].
+    pub fn with_progress(texture: &Texture, options: &EwaMipOptions, progress: Progress) -> Result<Self> {
+        options.validate()?;
+        let pyramid = Pyramid::build(texture, &options.pyramid, progress)?;
+        Self::from_pyramid(Arc::new(pyramid), options)
+    }
+
+    /// The filter over an existing (possibly shared) pyramid; `options.pyramid` is not used.
+    ///
+    /// # Errors
+    /// Invalid options ([`EwaMipOptions::validate`]).
+    pub fn from_pyramid(pyramid: Arc<Pyramid>, options: &EwaMipOptions) -> Result<Self> {
+        options.validate()?;
+        let n = f64::from(options.max_anisotropy);
+        Ok(Self {
+            levels: EwaLevels::new(pyramid, n),
+            weights: Weights::new(options.kernel),
+            small_reads: [level_reads(2.0 * n, 2.0).floor() as i32, level_reads(n, 1.0).floor() as i32],
+            options: *options,
+        })
+    }
+
+    /// The options the filter was built with.
+    pub fn options(&self) -> &EwaMipOptions {
+        &self.options
+    }
+
+    /// The pyramid read.
+    pub fn pyramid(&self) -> &Arc<Pyramid> {
+        self.levels.pyramid()
+    }
+
+    /// Bytes of the structure read: the whole pyramid (4/3 of the texture).
+    pub fn structure_bytes(&self) -> usize {
+        self.levels.pyramid().memory_bytes()
+    }
+
+    /// The most texels one lookup reads with a non-negative kernel (the default Gaussian) and
+    /// anisotropy clamp `N = max_anisotropy`:
+    ///
+    /// `⌊R(2N, 2) + R(N, 1)⌋ + 2`, with `R(A, B) = π √((A²+1)(B²+1)) + 2√(2(A²+B²+2)) + 1`.
+    ///
+    /// `R(A, B)` bounds one level whose ellipse has semi-axes at most `A ≥ B` before the `+1`
+    /// (`a' = √(A²+1)`, `b' = √(B²+1)` after): each row reads at most its chord + 1 texels,
+    /// there are at most `2 hv + 1` rows, and the chords at unit spacing sum to at most the area
+    /// `π a' b'` plus the longest chord `2 hu`, with `hu + hv ≤ √(2(a'² + b'²))`. The fine level
+    /// has `b_l < 2`, `a_l ≤ N b_l`; the coarse level half of each (magnification, level 0
+    /// alone, is within the coarse term). The `+2` covers rounding at the spans' ends.
+    /// `N = 16` gives 436, `N = 8` 221, `N = 1` 40.
+    pub fn max_texel_reads(max_anisotropy: f32) -> u32 {
+        let n = f64::from(max_anisotropy.clamp(1.0, EwaMip::MAX_ANISOTROPY));
+        (level_reads(2.0 * n, 2.0) + level_reads(n, 1.0)).floor() as u32 + 2
+    }
+
+    /// The most texels one lookup of this filter reads: [`EwaMip::max_texel_reads`], plus 8
+    /// for kernels with negative lobes (the bilinear fallback of a level whose weights cancel).
+    pub fn texel_read_bound(&self) -> u32 {
+        let fallback = if self.options.kernel.is_nonnegative() { 0 } else { 8 };
+        Self::max_texel_reads(self.options.max_anisotropy) + fallback
+    }
+
+    /// EWA on level `l` of the pair `p`.
+    #[inline(always)]
+    fn level<P: Probe>(&self, p: &LevelPair, l: usize, role: Role, probe: &mut P) -> Rgba {
+        let m = self.levels.ellipse(&p.ellipse, l, role);
+        let (u, v) = self.levels.to_level(l, p.u, p.v);
+        let texture = self.levels.level(l);
+        let (uc, vc) = (u - 0.5, v - 0.5);
+        if let Some(short) = self.weights.short() {
+            let cap = self.small_reads[role as usize];
+            if let Some(sums) = accumulate_small(texture, short, &m, uc, vc, cap, probe) {
+                return normalize_small(sums, texture, uc, vc, probe);
+            }
+        }
+        let sums = accumulate(texture, &self.weights, &m, uc, vc, probe);
+        normalize(sums, texture, uc, vc, probe)
+    }
+}
+
+/// `R(A, B)` of [`EwaMip::max_texel_reads`]: the read bound of one level whose ellipse has
+/// semi-axes at most `A ≥ B` before the `+1`.
+fn level_reads(a: f64, b: f64) -> f64 {
+    std::f64::consts::PI * ((a * a + 1.0) * (b * b + 1.0)).sqrt()
+        + 2.0 * (2.0 * (a * a + b * b + 2.0)).sqrt()
+        + 1.0
+}
+
+impl Filter for EwaMip {
+    #[inline]
+    fn sample<M: Mapping + ?Sized, P: Probe>(
+        &self,
+        fp: &Footprint,
+        _pixel: &Pixel<'_, M>,
+        probe: &mut P,
+    ) -> Rgba {
+        let p = match self.levels.plan(fp) {
+            Plan::Levels(p) => p,
+            Plan::Coarsest { u, v } => return self.levels.coarsest(u, v, probe),
+            Plan::Border => return self.levels.border(),
+        };
+        let fine = self.level(&p, p.level, Role::Fine, probe);
+        if p.coarse == 0.0 {
+            return fine;
+        }
+        let coarse = if p.level < self.levels.top() {
+            self.level(&p, p.level + 1, Role::Coarse, probe)
+        } else {
+            self.levels.coarsest(p.u, p.v, probe)
+        };
+        probe.multiplies(1);
+        let f = p.coarse as f32;
+        fine * (1.0 - f) + coarse * f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_texel_reads_matches_the_documented_values() {
+        assert_eq!(EwaMip::max_texel_reads(16.0), 436);
+        assert_eq!(EwaMip::max_texel_reads(8.0), 221);
+        assert_eq!(EwaMip::max_texel_reads(1.0), 40);
+    }
+
+    #[test]
+    fn options_are_validated() {
+        let tex = Texture::new(crate::Image::new(4, 4, Rgba::ONE).unwrap(), Default::default());
+        for n in [0.5, f32::NAN, f32::INFINITY, 1e6] {
+            let o = EwaMipOptions { max_anisotropy: n, ..Default::default() };
+            let err = EwaMip::new(&tex, &o).unwrap_err().to_string();
+            assert!(err.contains("max_anisotropy"), "{err}");
+        }
+        let o = EwaMipOptions { kernel: Kernel::Gaussian { alpha: -1.0 }, ..Default::default() };
+        assert!(EwaMip::new(&tex, &o).unwrap_err().to_string().contains("kernel"));
+    }
+}

@@ -1,0 +1,302 @@
+//! EWA's weight function in the inner loop: the kernel's radial profile as a function of the
+//! ellipse's quadratic form `Q = r²/R²` (no square root per texel), for a whole line segment at
+//! a time.
+//!
+//! Two representations, chosen once per filter:
+//! - a polynomial in `Q`, evaluated four texels at a time in SSE, when one of degree at most
+//!   [`MAX_DEGREE`] is within [`POLY_TOLERANCE`] of the profile everywhere on `[0, 1)` (the
+//!   Gaussians up to `α ≈ 10`, the box): no table reads, and 10× more accurate than the table;
+//! - otherwise [`KernelTable`]'s 2048-interval table in `Q`, read with linear interpolation
+//!   (its stated accuracy, 2e-5 for the smooth kernels).
+
+use glam::Vec4;
+
+use crate::kernel::{Kernel, KernelTable, TableIndex};
+
+/// Texels per line segment: weights are computed for a segment, then its texels read.
+pub(crate) const SEGMENT: usize = 64;
+
+/// Intervals of the weight table: [`KernelTable::ENTRIES`].
+const ENTRIES: usize = KernelTable::ENTRIES;
+
+/// The highest polynomial degree tried.
+const MAX_DEGREE: usize = 16;
+
+/// The largest difference from the profile, over `Q ∈ [0, 1)`, accepted for the polynomial
+/// (evaluated as the loop does, in f32): ten times below the table's.
+const POLY_TOLERANCE: f64 = 2e-6;
+
+/// `1.5·2^23`: `x + MAGIC32` rounds an f32 below `2^22` to an integer held in the low
+/// mantissa bits (no `cvttss2si` and its saturation checks).
+const MAGIC32: f32 = 12_582_912.0;
+
+/// The radial weight of a kernel, as a function of `Q = r²/R² ∈ [0, 1)`, zero for `Q ≥ 1`.
+#[derive(Clone)]
+pub(crate) struct Weights {
+    kernel: Kernel,
+    form: Form,
+}
+
+#[derive(Clone)]
+enum Form {
+    /// Coefficients in `s = 2Q − 1`: Chebyshev interpolation at `degree + 1` nodes, converted
+    /// to powers of `s`, split into the even and the odd powers (constant first), evaluated as
+    /// `E(s²) + s·O(s²)`: two Horner chains of half the length, so half the latency.
+    Poly { even: Vec<f32>, odd: Vec<f32> },
+    /// [`Form::Poly`] of degree at most 7, padded with zeros to exactly 4 + 4 coefficients, so
+    /// the evaluation unrolls with the coefficients in registers (the default Gaussian: 6).
+    Short(Short),
+    /// `values[k]` = the profile at `Q = k/ENTRIES` for `k ≤ ENTRIES` (the last is the limit
+    /// from inside the rim), then one 0: [`KernelTable`]'s samples, in a fixed-size array so
+    /// the loop has no bounds checks.
+    Table(Box<[f32; ENTRIES + 2]>),
+}
+
+impl std::fmt::Debug for Weights {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let form = match &self.form {
+            Form::Poly { even, odd } => format!("polynomial of degree {}", even.len() + odd.len() - 1),
+            Form::Short(_) => "polynomial of degree at most 7".to_string(),
+            Form::Table(_) => format!("table of {ENTRIES} intervals"),
+        };
+        f.debug_struct("Weights").field("kernel", &self.kernel).field("form", &form).finish()
+    }
+}
+
+impl Weights {
+    /// The weights of `kernel` (its support `[0, radius)` mapped onto `Q ∈ [0, 1)`).
+    pub(crate) fn new(kernel: Kernel) -> Self {
+        let form = match fit(kernel) {
+            Some(c) if c.len() <= 8 => {
+                let mut padded = [0f32; 8];
+                padded[..c.len()].copy_from_slice(&c);
+                Form::Short(Short {
+                    even: [padded[0], padded[2], padded[4], padded[6]].map(Vec4::splat),
+                    odd: [padded[1], padded[3], padded[5], padded[7]].map(Vec4::splat),
+                })
+            }
+            Some(c) => Form::Poly {
+                even: c.iter().step_by(2).copied().collect(),
+                odd: c.iter().skip(1).step_by(2).copied().collect(),
+            },
+            None => Form::Table(table(kernel)),
+        };
+        Self { kernel, form }
+    }
+
+    /// The profile at `Q = r²/R²`, `R` the kernel's radius (not normalized).
+    fn profile(kernel: Kernel, q: f64) -> f64 {
+        kernel.eval(q.max(0.0).sqrt() * kernel.radius())
+    }
+
+    /// True when the weights are a polynomial (no table reads).
+    #[cfg(test)]
+    pub(crate) fn is_polynomial(&self) -> bool {
+        matches!(self.form, Form::Poly { .. } | Form::Short(_))
+    }
+
+    /// The polynomial of degree at most 7, when the weights are one (the default Gaussian, the
+    /// box): four weights at a time from `s = 2Q − 1` with [`Short::at`].
+    #[inline(always)]
+    pub(crate) fn short(&self) -> Option<&Short> {
+        match &self.form {
+            Form::Short(short) => Some(short),
+            _ => None,
+        }
+    }
+
+    /// `out[j]` = the weight at `Q = a (t0 + j)² + k` for `j < n ≤ SEGMENT` (the slots
+    /// after `n`, up to the next multiple of 4, are overwritten too).
+    #[inline(always)]
+    pub(crate) fn fill(&self, out: &mut [f32; SEGMENT], n: usize, a: f32, k: f32, t0: f32) {
+        match &self.form {
+            Form::Short(short) => {
+                let (a2, k2) = (Vec4::splat(2.0 * a), Vec4::splat(2.0 * k - 1.0));
+                let mut t = Vec4::new(0.0, 1.0, 2.0, 3.0) + t0;
+                for chunk in out.chunks_exact_mut(4).take(n.div_ceil(4)) {
+                    chunk.copy_from_slice(&short.at(a2 * (t * t) + k2).to_array());
+                    t += 4.0;
+                }
+            }
+            Form::Poly { even, odd } => {
+                // Four texels at a time: t, Q, s = 2Q − 1, E(s²) + s·O(s²), zero outside.
+                let (a2, k2) = (Vec4::splat(2.0 * a), Vec4::splat(2.0 * k - 1.0));
+                let mut t = Vec4::new(0.0, 1.0, 2.0, 3.0) + t0;
+                for chunk in out.chunks_exact_mut(4).take(n.div_ceil(4)) {
+                    let s = a2 * (t * t) + k2;
+                    let s2 = s * s;
+                    let e = even.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
+                    let o = odd.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
+                    let w = Vec4::select(s.cmplt(Vec4::ONE), e + s * o, Vec4::ZERO);
+                    chunk.copy_from_slice(&w.to_array());
+                    t += 4.0;
+                }
+            }
+            Form::Table(values) => {
+                let (a, k) = (a * ENTRIES as f32, k * ENTRIES as f32);
+                for (j, w) in out.iter_mut().take(n).enumerate() {
+                    let t = t0 + j as f32;
+                    *w = table_at(values, a * (t * t) + k);
+                }
+            }
+        }
+    }
+
+    /// The weight at one `Q` (for tests and one-off uses).
+    #[cfg(test)]
+    pub(crate) fn at(&self, q: f32) -> f32 {
+        let mut out = [0f32; SEGMENT];
+        // Q = a·0² + k.
+        self.fill(&mut out, 1, 0.0, q, 0.0);
+        out[0]
+    }
+}
+
+/// A polynomial of degree at most 7 in `s = 2Q − 1`, as `E(s²) + s·O(s²)` with the even and
+/// odd coefficients (constant first, zero-padded) splatted for four lanes.
+#[derive(Clone, Copy)]
+pub(crate) struct Short {
+    even: [Vec4; 4],
+    odd: [Vec4; 4],
+}
+
+impl Short {
+    /// The weights at `s = 2Q − 1` (four lanes), zero where `s ≥ 1` (`Q ≥ 1`) or NaN.
+    #[inline(always)]
+    pub(crate) fn at(&self, s: Vec4) -> Vec4 {
+        let (e, o) = (&self.even, &self.odd);
+        let s2 = s * s;
+        let even = ((e[3] * s2 + e[2]) * s2 + e[1]) * s2 + e[0];
+        let odd = ((o[3] * s2 + o[2]) * s2 + o[1]) * s2 + o[0];
+        Vec4::select(s.cmplt(Vec4::ONE), even + s * odd, Vec4::ZERO)
+    }
+}
+
+/// The table's weight at `x = Q·ENTRIES` (`x ≥ 0`), zero for `Q ≥ 1`.
+#[inline(always)]
+fn table_at(values: &[f32; ENTRIES + 2], x: f32) -> f32 {
+    // i = ⌊x⌋ by rounding x − ½ (a tie gives i = x − 1 with f = 1: the same value), in range
+    // for any x ≥ 0, NaN included (the select below zeroes those).
+    let r = (x - 0.5) + MAGIC32;
+    let i = (r.to_bits().wrapping_sub(MAGIC32.to_bits()) as usize).min(ENTRIES);
+    let f = x - (r - MAGIC32);
+    let (a, b) = (values[i], values[i + 1]);
+    let w = a + (b - a) * f;
+    if x < ENTRIES as f32 {
+        w
+    } else {
+        0.0
+    }
+}
+
+/// [`KernelTable`]'s samples of `kernel` in `Q`.
+fn table(kernel: Kernel) -> Box<[f32; ENTRIES + 2]> {
+    let table = KernelTable::new(kernel, TableIndex::RadiusSquared);
+    let mut values = Box::new([0f32; ENTRIES + 2]);
+    // `k / ENTRIES` is exact in f32 (a power of two), so `at` returns sample `k` itself.
+    for (k, value) in values.iter_mut().enumerate().take(ENTRIES) {
+        *value = table.at(k as f32 / ENTRIES as f32);
+    }
+    values[ENTRIES] = Weights::profile(kernel, 1.0 - 1e-12) as f32;
+    values
+}
+
+/// The lowest-degree polynomial in `s = 2Q − 1` within [`POLY_TOLERANCE`] of the profile on
+/// a fine grid of `[0, 1)`, evaluated in f32 as [`Weights::fill`] does; `None` if none up to
+/// [`MAX_DEGREE`] is.
+fn fit(kernel: Kernel) -> Option<Vec<f32>> {
+    let g = |s: f64| Weights::profile(kernel, 0.5 * (s + 1.0));
+    (0..=MAX_DEGREE).map(|d| chebyshev_monomials(&g, d)).find(|c| {
+        (0..=8192).all(|k| {
+            let q = k as f64 / 8192.0 * (1.0 - 1e-9);
+            let s = (2.0 * q - 1.0) as f32;
+            let s2 = s * s;
+            let e = c.iter().step_by(2).rev().fold(0f32, |p, &ci| p * s2 + ci);
+            let o = c.iter().skip(1).step_by(2).rev().fold(0f32, |p, &ci| p * s2 + ci);
+            let p = e + s * o;
+            (f64::from(p) - Weights::profile(kernel, q)).abs() <= POLY_TOLERANCE
+        })
+    })
+}
+
+/// The degree-`d` Chebyshev interpolant of `g` on `[−1, 1]` as coefficients of `1, s, s², …`.
+fn chebyshev_monomials(g: &impl Fn(f64) -> f64, d: usize) -> Vec<f32> {
+    use std::f64::consts::PI;
+    let n = d + 1;
+    let theta = |j: usize| PI * (j as f64 + 0.5) / n as f64;
+    // Chebyshev coefficients c_k = (2/n) Σ_j g(cos θ_j) cos(k θ_j), c_0 halved.
+    let values: Vec<f64> = (0..n).map(|j| g(theta(j).cos())).collect();
+    let cheb: Vec<f64> = (0..n)
+        .map(|k| {
+            let c: f64 = values.iter().enumerate().map(|(j, v)| v * (k as f64 * theta(j)).cos()).sum();
+            c * 2.0 / n as f64 * if k == 0 { 0.5 } else { 1.0 }
+        })
+        .collect();
+    // Σ c_k T_k(s) in powers of s, with T_{k+1} = 2 s T_k − T_{k−1}.
+    let mut out = vec![0f64; n];
+    let (mut previous, mut current) = (vec![0f64; n], vec![0f64; n]);
+    current[0] = 1.0; // T_0
+    for (k, ck) in cheb.iter().enumerate() {
+        if k == 1 {
+            previous = std::mem::replace(&mut current, vec![0f64; n]);
+            current[1] = 1.0; // T_1
+        } else if k > 1 {
+            let mut next = vec![0f64; n];
+            for i in 0..n {
+                next[i] = -previous[i] + if i > 0 { 2.0 * current[i - 1] } else { 0.0 };
+            }
+            previous = std::mem::replace(&mut current, next);
+        }
+        for (o, t) in out.iter_mut().zip(&current) {
+            *o += ck * t;
+        }
+    }
+    out.into_iter().map(|c| c as f32).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_follow_the_kernel_within_the_stated_accuracy() {
+        for kernel in
+            Kernel::ALL.into_iter().chain([Kernel::Gaussian { alpha: 0.5 }, Kernel::Gaussian { alpha: 8.0 }])
+        {
+            let w = Weights::new(kernel);
+            let reference = KernelTable::new(kernel, TableIndex::RadiusSquared);
+            let tolerance = if w.is_polynomial() { POLY_TOLERANCE + 1e-7 } else { 1e-6 };
+            for k in 0..20_000 {
+                let q = k as f32 / 20_000.0;
+                let want = if w.is_polynomial() {
+                    Weights::profile(kernel, f64::from(q))
+                } else {
+                    f64::from(reference.at(q))
+                };
+                let got = f64::from(w.at(q));
+                assert!((got - want).abs() <= tolerance, "{kernel} ({w:?}) at {q}: {got} vs {want}");
+            }
+            assert_eq!(w.at(1.0), 0.0, "{kernel}");
+            assert_eq!(w.at(1.5), 0.0, "{kernel}");
+        }
+        // The default Gaussian and the box take the polynomial path; the tent (1 − √Q) cannot.
+        assert!(Weights::new(Kernel::default()).is_polynomial());
+        assert!(Weights::new(Kernel::Box).is_polynomial());
+        assert!(!Weights::new(Kernel::Triangle).is_polynomial());
+    }
+
+    #[test]
+    fn fill_matches_single_lookups_along_a_line() {
+        for kernel in [Kernel::default(), Kernel::CatmullRom] {
+            let w = Weights::new(kernel);
+            let mut out = [0f32; SEGMENT];
+            let (a, k, t0) = (0.01f32, 0.3f32, -6.7f32);
+            w.fill(&mut out, 13, a, k, t0);
+            for (j, &got) in out.iter().enumerate().take(13) {
+                let t = t0 + j as f32;
+                let want = w.at(a * t * t + k);
+                assert!((got - want).abs() < 1e-6, "{kernel} {j}: {got} vs {want}");
+            }
+        }
+    }
+}
