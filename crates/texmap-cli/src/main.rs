@@ -55,8 +55,13 @@ fn main() -> ExitCode {
         Command::Warp(args) => warp::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Filters => {
-            for kind in texmap::filter::REGISTRY {
-                println!("{:<14} {}", kind.name(), kind.summary());
+            for &kind in texmap::filter::REGISTRY {
+                let default = if kind == texmap::filter::FilterKind::default() { " (default)" } else { "" };
+                println!("{:<14} {}{default}", kind.name(), kind.summary());
+                let keys = texmap::filter::FilterOptions::keys(kind);
+                if !keys.is_empty() {
+                    println!("{:<14} options: {}", "", keys.join(", "));
+                }
             }
             println!("{:<14} any order n in 1..=4 of repeated integration", "repeated-n");
             Ok(())

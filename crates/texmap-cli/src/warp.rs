@@ -36,8 +36,12 @@ pub struct Args {
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// Filter (see `texmap filters`).
-    #[arg(long, default_value = "trilinear", value_parser = parse::filter)]
+    #[arg(long, default_value = "ewa-mip", value_parser = parse::filter)]
     pub filter: FilterKind,
+    /// A filter option KEY=VALUE, repeatable (e.g. max-anisotropy=8, kernel=lanczos:3,
+    /// max-texels=none); `texmap filters` lists each filter's keys.
+    #[arg(long = "option", short = 'o', value_name = "KEY=VALUE")]
+    pub options: Vec<String>,
     /// Wrap mode for texels outside the input: repeat, clamp, mirror, border, or S,T.
     #[arg(long, default_value = "border", value_parser = parse::wrap)]
     pub wrap: WrapMode,
@@ -54,6 +58,10 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     // Validate everything cheap before reading or writing anything.
     let out_format = io::format_from_path(&args.output)?;
+    let mut filter_options = FilterOptions::default();
+    for pair in &args.options {
+        filter_options.set_pair(args.filter, pair).with_context(|| format!("--option {pair}"))?;
+    }
     let encoding = if args.linear { ColorEncoding::Linear } else { ColorEncoding::Srgb };
     let (image, info) = io::read_image(&args.input, encoding)?;
     let (src_w, src_h) = (f64::from(image.width()), f64::from(image.height()));
@@ -87,7 +95,7 @@ pub fn run(args: &Args) -> Result<()> {
             .expect("valid template"),
     );
     let build_progress = |f: f32| build_bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
-    let filter = args.filter.build_with(&texture, &FilterOptions::default(), &build_progress)?;
+    let filter = args.filter.build_with(&texture, &filter_options, &build_progress)?;
     build_bar.finish_and_clear();
 
     let bar = ProgressBar::new(u64::from(height));

@@ -121,6 +121,8 @@ fn homography_follows_opencv_conventions() {
         "2,0,0,0,2,0,0,0,1",
         "--size",
         "40x32",
+        "--filter",
+        "bilinear",
     ]);
     assert!(out.status.success());
     let scaled = read(&output2);
@@ -164,6 +166,33 @@ fn filters_lists_every_registered_filter() {
     for kind in texmap::filter::REGISTRY {
         assert!(text.lines().any(|l| l.starts_with(kind.name())), "{kind} missing from:\n{text}");
     }
+}
+
+#[test]
+fn the_default_filter_is_ewa_mip_and_options_reach_the_filter() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_input(dir.path(), "in.png", 64, 64);
+    let inp = input.to_str().unwrap();
+    // A strong perspective squeeze, so the anisotropy clamp matters.
+    let quad = ["--quad", "20,0 44,0 64,64 0,64", "--size", "64x64"];
+    let run = |name: &str, extra: &[&str]| {
+        let output = dir.path().join(name);
+        let mut args = vec!["warp", inp, output.to_str().unwrap()];
+        args.extend_from_slice(&quad);
+        args.extend_from_slice(extra);
+        let out = texmap(&args);
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read(&output).unwrap()
+    };
+    let default = run("default.png", &[]);
+    assert_eq!(default, run("ewa.png", &["--filter", "ewa-mip"]), "the default is ewa-mip");
+    assert_ne!(default, run("trilinear.png", &["--filter", "trilinear"]));
+    assert_ne!(
+        default,
+        run("aniso1.png", &["--option", "max-anisotropy=1"]),
+        "the option reaches the filter"
+    );
+    assert_eq!(default, run("aniso16.png", &["-o", "max-anisotropy=16"]), "16 is the default clamp");
 }
 
 #[test]
@@ -216,6 +245,11 @@ fn bad_input_is_refused_with_a_clear_error_and_nothing_written() {
         (vec!["warp", inp, outp, "--quad", q, "--size", "10x65536"], "--size"),
         (vec!["warp", inp, outp, "--quad", q, "--size", "ten"], "--size"),
         (vec!["warp", inp, outp, "--quad", q, "--filter", "magic"], "point"),
+        (vec!["warp", inp, outp, "--quad", q, "--option", "no-such=1"], "--option"),
+        (vec!["warp", inp, outp, "--quad", q, "--option", "max-anisotropy"], "KEY=VALUE"),
+        (vec!["warp", inp, outp, "--quad", q, "--option", "max-anisotropy=lots"], "max-anisotropy"),
+        (vec!["warp", inp, outp, "--quad", q, "--option", "max-anisotropy=0.5"], "max_anisotropy"),
+        (vec!["warp", inp, outp, "--quad", q, "--filter", "ewa", "-o", "max-texels=0"], "max-texels"),
         (vec!["warp", inp, outp, "--quad", q, "--wrap", "tile"], "--wrap"),
         (vec!["warp", inp, outp, "--quad", q, "--border", "1,0"], "--border"),
         (vec!["warp", inp, outp], "--quad"),
