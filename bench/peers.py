@@ -8,7 +8,7 @@ repeat), and prints throughput and the ratio. OpenCV aliases on this view; only 
 prefiltered filters do not, so the ratio is the price of anti-aliasing.
 
 Needs numpy and opencv-python-headless (pip install -r bench/requirements.txt).
-Run from the repository root: python3 bench/peers.py [--repeats 15]
+Run from the repository root: python3 bench/peers.py [--repeats 15] [--filters ewa-mip,feline,trilinear]
 """
 
 import argparse
@@ -24,9 +24,10 @@ import cv2
 import numpy as np
 
 
-def texmap_times(binary, repeats, out):
+def texmap_times(binary, repeats, out, filters):
+    extra = ["--filters", filters] if filters else []
     subprocess.run(
-        [binary, "compare", "--repeats", str(repeats), "--out", out],
+        [binary, "compare", "--repeats", str(repeats), "--out", out, *extra],
         check=True,
         stdout=subprocess.DEVNULL,
     )
@@ -50,10 +51,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--binary", default="target/release/texmap")
+    ap.add_argument("--filters", default="", help="comma-separated texmap filters (default: all)")
     args = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
     with tempfile.TemporaryDirectory() as out:
-        times, scene = texmap_times(args.binary, args.repeats, out)
+        times, scene = texmap_times(args.binary, args.repeats, out, args.filters)
     n = scene["texture_width"]
     i = np.arange(n) // 16
     board = ((i[None, :] + i[:, None]) % 2).astype(np.float32)
