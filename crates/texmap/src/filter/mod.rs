@@ -288,7 +288,7 @@ impl FilterKind {
             FilterKind::Feibush => "texels of the bounding rectangle mapped to screen and weighted by a kernel table (Feibush, Levoy & Cook 1980)",
             FilterKind::Gangnet => "screen-aligned supersampling grid from the longest diagonal, truncated-sinc weights (Gangnet et al. 1982)",
             FilterKind::Ewa => "elliptical weighted average on level 0 (Greene & Heckbert 1986); cost grows with the ellipse area",
-            FilterKind::EwaMip => "EWA on the pyramid, level from the minor axis, anisotropy clamp 16 (Greene); the default",
+            FilterKind::EwaMip => "EWA on the pyramid, level from the minor axis, two levels blended, anisotropy clamp 16 (Greene)",
             FilterKind::Feline => "trilinear probes along the ellipse's major axis, Gaussian weights (McCormack et al. 1999)",
             FilterKind::Stochastic => "a few texels drawn from the EWA footprint's Gaussian (Pharr et al. 2024); noisy, unbiased",
         }

@@ -21,7 +21,10 @@ fn budget(key: &str, value: &str) -> Result<Option<u32>> {
     }
     let n: u32 = parse(key, value)?;
     if n < 16 {
-        return Err(Error::invalid(format!("option {key}"), "must be at least 16 texels, or none for no budget"));
+        return Err(Error::invalid(
+            format!("option {key}"),
+            "must be at least 16 texels, or none for no budget",
+        ));
     }
     Ok(Some(n))
 }
