@@ -178,7 +178,7 @@ fn mitchell(x: f64, b: f64, c: f64) -> f64 {
 }
 
 /// `sin(πx)/(πx)`, 1 at 0.
-fn sinc(x: f64) -> f64 {
+pub(crate) fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-8 {
         return 1.0;
     }

@@ -9,6 +9,7 @@ use glam::{DVec2, Vec4};
 use super::direct::{check_max_texels, jacobian, scale_rows, Accumulator, Levels, Mat2};
 use crate::error::Result;
 use crate::filter::{Filter, Pixel};
+use crate::kernel::sinc;
 use crate::mapping::{Footprint, Mapping};
 use crate::prefilter::{Progress, Pyramid, PyramidOptions};
 use crate::probe::Probe;
@@ -157,15 +158,6 @@ impl Gangnet {
         let (a, b) = (self.sinc[i], self.sinc[i + 1]);
         a + (b - a) * f
     }
-}
-
-/// `sin(πx)/(πx)`, 1 at 0.
-fn sinc(x: f64) -> f64 {
-    if x.abs() < 1e-8 {
-        return 1.0;
-    }
-    let px = std::f64::consts::PI * x;
-    px.sin() / px
 }
 
 impl Filter for Gangnet {

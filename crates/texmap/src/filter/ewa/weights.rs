@@ -16,19 +16,12 @@ use crate::kernel::{Kernel, KernelTable, TableIndex};
 /// Texels per line segment: weights are computed for a segment, then its texels read.
 pub(crate) const SEGMENT: usize = 64;
 
-/// Intervals of the weight table: [`KernelTable::ENTRIES`].
-const ENTRIES: usize = KernelTable::ENTRIES;
-
 /// The highest polynomial degree tried.
 const MAX_DEGREE: usize = 16;
 
 /// The largest difference from the profile, over `Q ∈ [0, 1)`, accepted for the polynomial
 /// (evaluated as the loop does, in f32): ten times below the table's.
 const POLY_TOLERANCE: f64 = 2e-6;
-
-/// `1.5·2^23`: `x + MAGIC32` rounds an f32 below `2^22` to an integer held in the low
-/// mantissa bits (no `cvttss2si` and its saturation checks).
-const MAGIC32: f32 = 12_582_912.0;
 
 /// The radial weight of a kernel, as a function of `Q = r²/R² ∈ [0, 1)`, zero for `Q ≥ 1`.
 #[derive(Clone)]
@@ -46,10 +39,8 @@ enum Form {
     /// [`Form::Poly`] of degree at most 7, padded with zeros to exactly 4 + 4 coefficients, so
     /// the evaluation unrolls with the coefficients in registers (the default Gaussian: 6).
     Short(Short),
-    /// `values[k]` = the profile at `Q = k/ENTRIES` for `k ≤ ENTRIES` (the last is the limit
-    /// from inside the rim), then one 0: [`KernelTable`]'s samples, in a fixed-size array so
-    /// the loop has no bounds checks.
-    Table(Box<[f32; ENTRIES + 2]>),
+    /// [`KernelTable`] in `Q` (indexed by `r²`), read with its linear interpolation.
+    Table(KernelTable),
 }
 
 impl std::fmt::Debug for Weights {
@@ -57,7 +48,7 @@ impl std::fmt::Debug for Weights {
         let form = match &self.form {
             Form::Poly { even, odd } => format!("polynomial of degree {}", even.len() + odd.len() - 1),
             Form::Short(_) => "polynomial of degree at most 7".to_string(),
-            Form::Table(_) => format!("table of {ENTRIES} intervals"),
+            Form::Table(_) => format!("table of {} intervals", KernelTable::ENTRIES),
         };
         f.debug_struct("Weights").field("kernel", &self.kernel).field("form", &form).finish()
     }
@@ -79,7 +70,7 @@ impl Weights {
                 even: c.iter().step_by(2).copied().collect(),
                 odd: c.iter().skip(1).step_by(2).copied().collect(),
             },
-            None => Form::Table(table(kernel)),
+            None => Form::Table(KernelTable::new(kernel, TableIndex::RadiusSquared)),
         };
         Self { kernel, form }
     }
@@ -132,11 +123,10 @@ impl Weights {
                     t += 4.0;
                 }
             }
-            Form::Table(values) => {
-                let (a, k) = (a * ENTRIES as f32, k * ENTRIES as f32);
+            Form::Table(table) => {
                 for (j, w) in out.iter_mut().take(n).enumerate() {
                     let t = t0 + j as f32;
-                    *w = table_at(values, a * (t * t) + k);
+                    *w = table.at(a * (t * t) + k);
                 }
             }
         }
@@ -170,35 +160,6 @@ impl Short {
         let odd = ((o[3] * s2 + o[2]) * s2 + o[1]) * s2 + o[0];
         Vec4::select(s.cmplt(Vec4::ONE), even + s * odd, Vec4::ZERO)
     }
-}
-
-/// The table's weight at `x = Q·ENTRIES` (`x ≥ 0`), zero for `Q ≥ 1`.
-#[inline(always)]
-fn table_at(values: &[f32; ENTRIES + 2], x: f32) -> f32 {
-    // i = ⌊x⌋ by rounding x − ½ (a tie gives i = x − 1 with f = 1: the same value), in range
-    // for any x ≥ 0, NaN included (the select below zeroes those).
-    let r = (x - 0.5) + MAGIC32;
-    let i = (r.to_bits().wrapping_sub(MAGIC32.to_bits()) as usize).min(ENTRIES);
-    let f = x - (r - MAGIC32);
-    let (a, b) = (values[i], values[i + 1]);
-    let w = a + (b - a) * f;
-    if x < ENTRIES as f32 {
-        w
-    } else {
-        0.0
-    }
-}
-
-/// [`KernelTable`]'s samples of `kernel` in `Q`.
-fn table(kernel: Kernel) -> Box<[f32; ENTRIES + 2]> {
-    let table = KernelTable::new(kernel, TableIndex::RadiusSquared);
-    let mut values = Box::new([0f32; ENTRIES + 2]);
-    // `k / ENTRIES` is exact in f32 (a power of two), so `at` returns sample `k` itself.
-    for (k, value) in values.iter_mut().enumerate().take(ENTRIES) {
-        *value = table.at(k as f32 / ENTRIES as f32);
-    }
-    values[ENTRIES] = Weights::profile(kernel, 1.0 - 1e-12) as f32;
-    values
 }
 
 /// The lowest-degree polynomial in `s = 2Q − 1` within [`POLY_TOLERANCE`] of the profile on
