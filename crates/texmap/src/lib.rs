@@ -14,6 +14,8 @@
 //!   time by name ([`filter::FilterKind`]).
 //! - [`scan`]: screen-order scanning that hands each pixel's footprint to a filter.
 //! - [`kernel`]: the filter kernels (box to Lanczos) and their lookup tables.
+//! - [`metrics`]: quality against a reference (PSNR, SSIM, FLIP) and the spectral split of
+//!   the error into blur and aliasing.
 //! - [`io`] and [`color`]: files in and out, sRGB transfer functions.
 //!
 //! Conventions, fixed once: pixel and texel centres at `+0.5`; full pixel-to-pixel
@@ -26,6 +28,7 @@ pub mod filter;
 pub mod io;
 pub mod kernel;
 pub mod mapping;
+pub mod metrics;
 pub mod prefilter;
 pub mod probe;
 pub mod report;
