@@ -28,16 +28,51 @@ pub struct Flip {
 ///
 /// RGB (premultiplied, i.e. composited over black) is clamped to `[0, 1]` (NaN → 0), sRGB
 /// encoded and rounded to 8 bits exactly as [`color::encode_u8`]; FLIP itself is NVIDIA's
-/// reference C++ code (single-threaded), at [`PIXELS_PER_DEGREE`].
+/// reference C++ code, at [`PIXELS_PER_DEGREE`]. That code is single-threaded here, so the
+/// image is cut into one strip of rows per thread, each run with [`HALO`] rows of context on
+/// either side: FLIP is per-pixel work and separable convolutions of radius at most 10 at 67
+/// pixels per degree, clamped at the image border only, so the strips' maps are the whole
+/// image's map bit for bit, for any thread count.
 ///
 /// # Errors
 /// [`crate::Error::InvalidArgument`] naming `reference` when the sizes differ.
 pub fn flip(test: &Image, reference: &Image) -> Result<Flip> {
     check_pair(test, reference)?;
     let (width, height) = (test.width(), test.height());
-    let image = |image: &Image| nv_flip::FlipImageRgb8::with_data(width, height, &srgb8(image));
-    let map = nv_flip::flip(image(reference), image(test), PIXELS_PER_DEGREE).to_vec();
-    Ok(Flip { map, width, height })
+    let strips = (rayon::current_num_threads() as u32).min(height / MIN_STRIP_ROWS).max(1);
+    Ok(Flip { map: flip_in_strips(test, reference, strips, HALO), width, height })
+}
+
+/// Rows of context each strip reads beyond its own: FLIP's widest filter reach at
+/// [`PIXELS_PER_DEGREE`], with a margin. The colour filter's radius is
+/// `⌈3 √(b_max / 2π²) · ppd⌉ = 10` (`b_max = 0.04`), the feature filter's
+/// `⌈3 · ½ · 0.082 · ppd⌉ = 9` (FLIP's `sharedflip.h`); both read the inputs, not each
+/// other's output, so the larger is enough.
+const HALO: u32 = 12;
+/// Strips are at least this many rows, so the halos stay a small part of the work.
+const MIN_STRIP_ROWS: u32 = 64;
+
+/// The FLIP map of the whole image, computed in `strips` strips of rows with `halo` rows of
+/// context each.
+fn flip_in_strips(test: &Image, reference: &Image, strips: u32, halo: u32) -> Vec<f32> {
+    let (width, height) = (test.width(), test.height());
+    let (test, reference) = (srgb8(test), srgb8(reference));
+    let rows = height.div_ceil(strips);
+    let parts: Vec<Vec<f32>> = (0..strips)
+        .into_par_iter()
+        .map(|s| {
+            let (y0, y1) = ((s * rows).min(height), ((s + 1) * rows).min(height));
+            if y0 == y1 {
+                return Vec::new();
+            }
+            let (a0, a1) = (y0.saturating_sub(halo), (y1 + halo).min(height));
+            let bytes = |b: &[u8]| b[(a0 * width * 3) as usize..(a1 * width * 3) as usize].to_vec();
+            let image = |b: &[u8]| nv_flip::FlipImageRgb8::with_data(width, a1 - a0, &bytes(b));
+            let map = nv_flip::flip(image(&reference), image(&test), PIXELS_PER_DEGREE).to_vec();
+            map[((y0 - a0) * width) as usize..((y1 - a0) * width) as usize].to_vec()
+        })
+        .collect();
+    parts.concat()
 }
 
 impl Flip {
@@ -137,6 +172,29 @@ fn least_coded_above(c: u8) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec4;
+
+    /// A busy opaque picture (colour edges, ramps and fine detail everywhere).
+    fn picture(width: u32, height: u32, phase: f32) -> Image {
+        Image::from_fn(width, height, |i, j| {
+            let (x, y) = (i as f32, j as f32);
+            let v = |k: f32| 0.5 + 0.5 * (k * x + 0.7 * y + phase * k + 0.002 * x * y).sin();
+            Vec4::new(v(0.3), v(0.11), if (i / 7 + j / 5) % 2 == 0 { 0.9 } else { 0.1 }, 1.0)
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn strips_give_the_whole_image_map_bit_for_bit() {
+        let (test, reference) = (picture(90, 150, 0.4), picture(90, 150, 0.0));
+        let whole = flip_in_strips(&test, &reference, 1, HALO);
+        assert!(whole.iter().any(|&v| v > 0.05), "the pictures differ visibly");
+        for strips in [2, 3, 5, 7] {
+            assert!(flip_in_strips(&test, &reference, strips, HALO) == whole, "{strips} strips");
+        }
+        // Without enough context the seams differ: the halo is what makes strips exact.
+        assert!(flip_in_strips(&test, &reference, 3, 4) != whole);
+    }
 
     #[test]
     fn table_encoding_matches_the_exact_one() {

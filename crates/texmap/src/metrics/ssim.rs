@@ -39,39 +39,101 @@ pub fn ssim(test: &Image, reference: &Image, region: Region) -> Result<f64> {
         x1: (region.x1 + RADIUS as u32).min(test.width()),
         y1: (region.y1 + RADIUS as u32).min(test.height()),
     };
-    let (w, h) = (crop.width() as usize, crop.height() as usize);
-    // Rows and columns of the region inside the crop.
+    let pair = Pair {
+        test,
+        reference,
+        crop,
+        cols: (region.x0 - crop.x0) as usize..(region.x1 - crop.x0) as usize,
+        kernel: kernel(),
+    };
+    // Rows of the region inside the crop.
     let rows = (region.y0 - crop.y0) as usize..(region.y1 - crop.y0) as usize;
-    let cols = (region.x0 - crop.x0) as usize..(region.x1 - crop.x0) as usize;
-    let kernel = kernel();
-    let mut total = 0.0;
-    for channel in 0..3 {
-        let x = encoded_channel(test, crop, channel);
-        let y = encoded_channel(reference, crop, channel);
-        let product = |a: &[f32], b: &[f32]| -> Vec<f32> { a.iter().zip(b).map(|(a, b)| a * b).collect() };
-        let blur = |plane: &[f32]| blur(plane, w, h, rows.clone(), &kernel);
-        let (mx, my) = (blur(&x), blur(&y));
-        let (mxx, myy, mxy) = (blur(&product(&x, &x)), blur(&product(&y, &y)), blur(&product(&x, &y)));
-        // Sum the SSIM map over the region, per row, in row order.
-        let sums: Vec<f64> = (0..rows.len())
-            .into_par_iter()
-            .map(|r| {
-                let at = |plane: &[f32], i: usize| plane[r * w + i];
-                cols.clone()
-                    .map(|i| {
-                        let (ux, uy) = (at(&mx, i), at(&my, i));
-                        let (vx, vy) = (at(&mxx, i) - ux * ux, at(&myy, i) - uy * uy);
-                        let cxy = at(&mxy, i) - ux * uy;
-                        let num = (2.0 * ux * uy + C1) * (2.0 * cxy + C2);
-                        let den = (ux * ux + uy * uy + C1) * (vx + vy + C2);
-                        f64::from(num / den)
-                    })
-                    .sum()
-            })
-            .collect();
-        total += sums.iter().sum::<f64>();
+    // Strips of output rows, each blurred from its own rows and the window's reach around
+    // them (so nothing larger than a strip is ever stored); a fixed strip height keeps the
+    // sum's order, hence its value, independent of the thread count.
+    let strips: Vec<f64> = (0..rows.len().div_ceil(STRIP))
+        .into_par_iter()
+        .map_init(Strip::default, |strip, s| {
+            let out = rows.start + s * STRIP..(rows.start + (s + 1) * STRIP).min(rows.end);
+            (0..3).map(|channel| strip.sum(&pair, channel, out.clone())).sum::<f64>()
+        })
+        .collect();
+    Ok(strips.iter().sum::<f64>() / (3.0 * region.pixel_count() as f64))
+}
+
+/// Output rows per parallel task.
+const STRIP: usize = 32;
+
+/// The moments SSIM needs, in the order they are stored: `x`, `y`, `x²`, `y²`, `x·y`.
+const MOMENTS: usize = 5;
+
+/// The images, the crop they are read over, the region's columns in it, and the window.
+struct Pair<'a> {
+    test: &'a Image,
+    reference: &'a Image,
+    crop: Region,
+    cols: std::ops::Range<usize>,
+    kernel: [f32; 2 * RADIUS + 1],
+}
+
+/// Reusable buffers of one strip.
+#[derive(Default)]
+struct Strip {
+    /// Per moment, the strip's input rows blurred across (row-major, crop width).
+    across: [Vec<f32>; MOMENTS],
+    /// Per moment, one input row before blurring.
+    line: [Vec<f32>; MOMENTS],
+    /// Per moment, one output row blurred both ways.
+    down: [Vec<f32>; MOMENTS],
+}
+
+impl Strip {
+    /// The sum of channel `channel`'s SSIM over crop rows `out` and the region's columns.
+    fn sum(&mut self, pair: &Pair, channel: usize, out: std::ops::Range<usize>) -> f64 {
+        let (crop, kernel) = (pair.crop, &pair.kernel);
+        let (w, h) = (crop.width() as usize, crop.height() as usize);
+        let input = out.start.saturating_sub(RADIUS)..(out.end + RADIUS).min(h);
+        for m in 0..MOMENTS {
+            self.across[m].resize(w * input.len(), 0.0);
+            self.line[m].resize(w, 0.0);
+            self.down[m].resize(w, 0.0);
+        }
+        // Blur across: encode both rows, form the moments, blur each.
+        let table = srgb_table();
+        let (x0, x1) = (crop.x0 as usize, crop.x1 as usize);
+        for (r, j) in input.clone().enumerate() {
+            let y = crop.y0 + j as u32;
+            let (test, reference) = (&pair.test.row(y)[x0..x1], &pair.reference.row(y)[x0..x1]);
+            let [lx, ly, lxx, lyy, lxy] = &mut self.line;
+            for (i, (t, r)) in test.iter().zip(reference).enumerate() {
+                let (x, y) = (srgb_encode(table, t[channel]), srgb_encode(table, r[channel]));
+                (lx[i], ly[i], lxx[i], lyy[i], lxy[i]) = (x, y, x * x, y * y, x * y);
+            }
+            for m in 0..MOMENTS {
+                blur_line(&self.line[m], &mut self.across[m][r * w..(r + 1) * w], kernel);
+            }
+        }
+        // Blur down one output row at a time, then sum its SSIM over the columns.
+        let mut total = 0.0;
+        for j in out {
+            for m in 0..MOMENTS {
+                blur_down(&self.across[m], w, input.clone(), j, h, kernel, &mut self.down[m]);
+            }
+            let [mx, my, mxx, myy, mxy] = &self.down;
+            total += pair
+                .cols
+                .clone()
+                .map(|i| {
+                    let (ux, uy) = (mx[i], my[i]);
+                    let (vx, vy, cxy) = (mxx[i] - ux * ux, myy[i] - uy * uy, mxy[i] - ux * uy);
+                    let num = (2.0 * ux * uy + C1) * (2.0 * cxy + C2);
+                    let den = (ux * ux + uy * uy + C1) * (vx + vy + C2);
+                    f64::from(num / den)
+                })
+                .sum::<f64>();
+        }
+        total
     }
-    Ok(total / (3.0 * region.pixel_count() as f64))
 }
 
 /// The normalised 11-tap Gaussian of σ = 1.5.
@@ -84,55 +146,50 @@ fn kernel() -> [f32; 2 * RADIUS + 1] {
     raw.map(|v| (v / sum) as f32)
 }
 
-/// Channel `channel` of `image` over `crop`, clamped to `[0, 1]` and sRGB encoded, row-major.
-fn encoded_channel(image: &Image, crop: Region, channel: usize) -> Vec<f32> {
-    let (x0, x1) = (crop.x0 as usize, crop.x1 as usize);
-    let rows: Vec<Vec<f32>> = (crop.y0..crop.y1)
-        .into_par_iter()
-        .map(|j| image.row(j)[x0..x1].iter().map(|t| srgb_encode(t[channel])).collect())
-        .collect();
-    rows.concat()
+/// Intervals of the sRGB encoding table.
+const TABLE_STEPS: usize = 4096;
+
+/// The sRGB encoding of `i / TABLE_STEPS`, `i = 0..=TABLE_STEPS`.
+fn srgb_table() -> &'static [f32; TABLE_STEPS + 1] {
+    static TABLE: OnceLock<Box<[f32; TABLE_STEPS + 1]>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        Box::new(std::array::from_fn(|i| color::linear_to_srgb(i as f32 / TABLE_STEPS as f32)))
+    })
 }
 
 /// Linear `v` clamped to `[0, 1]` (NaN → 0), sRGB encoded by linear interpolation in a table
 /// of 4096 intervals; within 2e-5 of [`color::linear_to_srgb`] (the curve's curvature is
 /// largest just above the knee: h²/8 · |f''| ≈ 1.8e-5 there).
 #[inline]
-fn srgb_encode(v: f32) -> f32 {
-    const N: usize = 4096;
-    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
-    let table = TABLE.get_or_init(|| (0..=N).map(|i| color::linear_to_srgb(i as f32 / N as f32)).collect());
+fn srgb_encode(table: &[f32; TABLE_STEPS + 1], v: f32) -> f32 {
     let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
-    let p = v * N as f32;
-    let i = (p as usize).min(N - 1);
+    let p = v * TABLE_STEPS as f32;
+    let i = (p as usize).min(TABLE_STEPS - 1);
     let f = p - i as f32;
     table[i] + f * (table[i + 1] - table[i])
 }
 
-/// `plane` (`w × h`, row-major) blurred by `kernel` in x then y, kept for output rows `rows`
-/// only; the window is clipped at the plane's border and renormalised there.
-fn blur(
-    plane: &[f32],
+/// Row `j` (of `h`) blurred down into `dst` from `across`, which holds rows `input`: the
+/// window is clipped at rows 0 and `h − 1` and renormalised there.
+fn blur_down(
+    across: &[f32],
     w: usize,
+    input: std::ops::Range<usize>,
+    j: usize,
     h: usize,
-    rows: std::ops::Range<usize>,
     kernel: &[f32; 2 * RADIUS + 1],
-) -> Vec<f32> {
-    let mut across = vec![0f32; w * h];
-    across.par_chunks_mut(w).zip(plane.par_chunks(w)).for_each(|(dst, src)| blur_line(src, dst, kernel));
-    let mut out = vec![0f32; w * rows.len()];
-    out.par_chunks_mut(w).enumerate().for_each(|(r, dst)| {
-        let j = rows.start + r;
-        let (lo, hi) = (j.saturating_sub(RADIUS), (j + RADIUS).min(h - 1));
-        let norm: f32 = (lo..=hi).map(|jj| kernel[jj + RADIUS - j]).sum();
-        for jj in lo..=hi {
-            let weight = kernel[jj + RADIUS - j] / norm;
-            for (d, s) in dst.iter_mut().zip(&across[jj * w..(jj + 1) * w]) {
-                *d += weight * s;
-            }
+    dst: &mut [f32],
+) {
+    let (lo, hi) = (j.saturating_sub(RADIUS), (j + RADIUS).min(h - 1));
+    let norm: f32 = (lo..=hi).map(|jj| kernel[jj + RADIUS - j]).sum();
+    dst.fill(0.0);
+    for jj in lo..=hi {
+        let weight = kernel[jj + RADIUS - j] / norm;
+        let src = &across[(jj - input.start) * w..][..w];
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d += weight * s;
         }
-    });
-    out
+    }
 }
 
 /// One line of `src` blurred into `dst`: full windows in the interior (vectorisable), clipped
@@ -165,16 +222,30 @@ fn blur_line(src: &[f32], dst: &mut [f32], kernel: &[f32; 2 * RADIUS + 1]) {
 mod tests {
     use super::*;
 
+    /// `plane` blurred both ways, from the pieces `ssim` uses.
+    fn blur(plane: &[f32], w: usize, h: usize) -> Vec<f32> {
+        let mut across = vec![0f32; w * h];
+        for (src, dst) in plane.chunks(w).zip(across.chunks_mut(w)) {
+            blur_line(src, dst, &kernel());
+        }
+        let mut out = vec![0f32; w * h];
+        for (j, dst) in out.chunks_mut(w).enumerate() {
+            blur_down(&across, w, 0..h, j, h, &kernel(), dst);
+        }
+        out
+    }
+
     #[test]
     fn encoding_table_is_within_its_bound() {
         // The bound stated on srgb_encode, checked on a sweep 16× finer than the table.
+        let table = srgb_table();
         let worst = (0..=65_536)
             .map(|i| i as f32 / 65_536.0)
-            .map(|v| (srgb_encode(v) - color::linear_to_srgb(v)).abs())
+            .map(|v| (srgb_encode(table, v) - color::linear_to_srgb(v)).abs())
             .fold(0f32, f32::max);
         assert!(worst < 2e-5, "worst table error {worst}");
-        assert_eq!(srgb_encode(f32::NAN), 0.0);
-        assert_eq!(srgb_encode(7.0), srgb_encode(1.0));
+        assert_eq!(srgb_encode(table, f32::NAN), 0.0);
+        assert_eq!(srgb_encode(table, 7.0), srgb_encode(table, 1.0));
     }
 
     #[test]
@@ -182,13 +253,13 @@ mod tests {
         // Renormalised clipped windows keep a constant (to f32 rounding of 11 terms: 1e-6).
         for (w, h) in [(1, 1), (3, 20), (11, 11), (12, 7), (40, 3)] {
             let plane = vec![0.75f32; w * h];
-            let out = blur(&plane, w, h, 0..h, &kernel());
+            let out = blur(&plane, w, h);
             assert!(out.iter().all(|v| (v - 0.75).abs() < 1e-6), "{w}×{h}");
         }
         // A unit impulse in the corner spreads with the clipped window's weights.
         let mut plane = vec![0f32; 20 * 20];
         plane[0] = 1.0;
-        let out = blur(&plane, 20, 20, 0..20, &kernel());
+        let out = blur(&plane, 20, 20);
         let k = kernel();
         let clipped: f32 = k[RADIUS..].iter().sum();
         assert!((out[0] - (k[RADIUS] / clipped).powi(2)).abs() < 1e-6);
