@@ -204,8 +204,10 @@ fn regions_select_pixels() {
     let q = metrics::quality_regions(&changed, &image, &[Region::whole(&image), top]).unwrap();
     assert_eq!(q[1].psnr_db, f64::INFINITY);
     assert!(q[0].psnr_db.is_finite() && q[0].ssim < 1.0 && q[0].flip_mean > 0.0);
-    // quality() is quality_regions() of one region.
+    // quality() is quality_regions() of one region, and the shared SSIM map gives each
+    // region's ssim() exactly (the same window sums, added in the same order).
     assert_eq!(metrics::quality(&changed, &image, top).unwrap(), q[1]);
+    assert_eq!(q[0].ssim, metrics::ssim(&changed, &image, Region::whole(&image)).unwrap());
     // A region far from the change (SSIM's window reaches 5 rows) sees none of it.
     let far = Region { x0: 0, y0: 0, x1: 50, y1: 15 };
     assert_eq!(metrics::ssim(&changed, &image, far).unwrap(), 1.0);

@@ -29,7 +29,7 @@ pub struct Flip {
 /// RGB (premultiplied, i.e. composited over black) is clamped to `[0, 1]` (NaN → 0), sRGB
 /// encoded and rounded to 8 bits exactly as [`color::encode_u8`]; FLIP itself is NVIDIA's
 /// reference C++ code, at [`PIXELS_PER_DEGREE`]. That code is single-threaded here, so the
-/// image is cut into one strip of rows per thread, each run with [`HALO`] rows of context on
+/// image is cut into one strip of rows per thread, each run with 12 rows of context on
 /// either side: FLIP is per-pixel work and separable convolutions of radius at most 10 at 67
 /// pixels per degree, clamped at the image border only, so the strips' maps are the whole
 /// image's map bit for bit, for any thread count.

@@ -143,7 +143,7 @@ pub fn quality(test: &Image, reference: &Image, region: Region) -> Result<Qualit
     Ok(quality_regions(test, reference, &[region])?.remove(0))
 }
 
-/// [`quality`] over each of `regions`, with one FLIP run for all of them.
+/// [`quality`] over each of `regions`, with one FLIP run and one SSIM map for all of them.
 ///
 /// # Errors
 /// As [`quality`], for any of the regions.
@@ -152,13 +152,23 @@ pub fn quality_regions(test: &Image, reference: &Image, regions: &[Region]) -> R
     for region in regions {
         region.check(test.width(), test.height())?;
     }
+    let Some(bounds) = regions.iter().copied().reduce(|a, b| Region {
+        x0: a.x0.min(b.x0),
+        y0: a.y0.min(b.y0),
+        x1: a.x1.max(b.x1),
+        y1: a.y1.max(b.y1),
+    }) else {
+        return Ok(Vec::new());
+    };
+    // FLIP once for the image, SSIM once for all the regions' bounds.
     let map = flip(test, reference)?;
+    let ssim_map = ssim::SsimMap::new(test, reference, bounds);
     regions
         .iter()
         .map(|&region| {
             Ok(Quality {
                 psnr_db: psnr(test, reference, region)?,
-                ssim: ssim(test, reference, region)?,
+                ssim: ssim_map.mean(region),
                 flip_mean: map.mean(region),
                 flip_p95: map.percentile(region, 95.0),
             })

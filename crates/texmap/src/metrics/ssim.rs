@@ -31,34 +31,61 @@ const C2: f32 = 9e-4;
 /// when it is empty or reaches outside the images.
 pub fn ssim(test: &Image, reference: &Image, region: Region) -> Result<f64> {
     check_inputs(test, reference, region)?;
-    // The crop: the region and the window's reach around it, inside the image. Windows of
-    // region pixels clip only at image borders, which are crop borders too.
-    let crop = Region {
-        x0: region.x0.saturating_sub(RADIUS as u32),
-        y0: region.y0.saturating_sub(RADIUS as u32),
-        x1: (region.x1 + RADIUS as u32).min(test.width()),
-        y1: (region.y1 + RADIUS as u32).min(test.height()),
-    };
-    let pair = Pair {
-        test,
-        reference,
-        crop,
-        cols: (region.x0 - crop.x0) as usize..(region.x1 - crop.x0) as usize,
-        kernel: kernel(),
-    };
-    // Rows of the region inside the crop.
-    let rows = (region.y0 - crop.y0) as usize..(region.y1 - crop.y0) as usize;
-    // Strips of output rows, each blurred from its own rows and the window's reach around
-    // them (so nothing larger than a strip is ever stored); a fixed strip height keeps the
-    // sum's order, hence its value, independent of the thread count.
-    let strips: Vec<f64> = (0..rows.len().div_ceil(STRIP))
-        .into_par_iter()
-        .map_init(Strip::default, |strip, s| {
+    Ok(SsimMap::new(test, reference, region).mean(region))
+}
+
+/// The per-pixel SSIM (averaged over R, G, B) over a region of an image pair, row-major.
+pub(super) struct SsimMap {
+    bounds: Region,
+    map: Vec<f32>,
+}
+
+impl SsimMap {
+    /// The map over `bounds`, which must be non-empty and inside both (equal-sized) images.
+    pub(super) fn new(test: &Image, reference: &Image, bounds: Region) -> Self {
+        // The crop: the bounds and the window's reach around them, inside the image. Windows
+        // of pixels in the bounds clip only at image borders, which are crop borders too.
+        let crop = Region {
+            x0: bounds.x0.saturating_sub(RADIUS as u32),
+            y0: bounds.y0.saturating_sub(RADIUS as u32),
+            x1: (bounds.x1 + RADIUS as u32).min(test.width()),
+            y1: (bounds.y1 + RADIUS as u32).min(test.height()),
+        };
+        let pair = Pair {
+            test,
+            reference,
+            crop,
+            cols: (bounds.x0 - crop.x0) as usize..(bounds.x1 - crop.x0) as usize,
+            kernel: kernel(),
+        };
+        // Rows of the bounds inside the crop, in strips, each blurred from its own rows and
+        // the window's reach around them (so nothing larger than a strip is stored).
+        let rows = (bounds.y0 - crop.y0) as usize..(bounds.y1 - crop.y0) as usize;
+        let w = bounds.width() as usize;
+        let mut map = vec![0f32; w * rows.len()];
+        map.par_chunks_mut(w * STRIP).enumerate().for_each_init(Strip::default, |strip, (s, dst)| {
             let out = rows.start + s * STRIP..(rows.start + (s + 1) * STRIP).min(rows.end);
-            (0..3).map(|channel| strip.sum(&pair, channel, out.clone())).sum::<f64>()
-        })
-        .collect();
-    Ok(strips.iter().sum::<f64>() / (3.0 * region.pixel_count() as f64))
+            for channel in 0..3 {
+                strip.accumulate(&pair, channel, out.clone(), dst);
+            }
+            dst.iter_mut().for_each(|v| *v /= 3.0);
+        });
+        Self { bounds, map }
+    }
+
+    /// The mean over `region`, which must lie inside the bounds; summed per row, in row order.
+    pub(super) fn mean(&self, region: Region) -> f64 {
+        let w = self.bounds.width() as usize;
+        let cols = (region.x0 - self.bounds.x0) as usize..(region.x1 - self.bounds.x0) as usize;
+        let rows: Vec<f64> = (region.y0..region.y1)
+            .into_par_iter()
+            .map(|j| {
+                let row = &self.map[(j - self.bounds.y0) as usize * w..][..w];
+                row[cols.clone()].iter().map(|&v| f64::from(v)).sum::<f64>()
+            })
+            .collect();
+        rows.iter().sum::<f64>() / region.pixel_count() as f64
+    }
 }
 
 /// Output rows per parallel task.
@@ -88,8 +115,9 @@ struct Strip {
 }
 
 impl Strip {
-    /// The sum of channel `channel`'s SSIM over crop rows `out` and the region's columns.
-    fn sum(&mut self, pair: &Pair, channel: usize, out: std::ops::Range<usize>) -> f64 {
+    /// Add channel `channel`'s SSIM over crop rows `out` and the bounds' columns to `dst`
+    /// (those rows of the map).
+    fn accumulate(&mut self, pair: &Pair, channel: usize, out: std::ops::Range<usize>, dst: &mut [f32]) {
         let (crop, kernel) = (pair.crop, &pair.kernel);
         let (w, h) = (crop.width() as usize, crop.height() as usize);
         let input = out.start.saturating_sub(RADIUS)..(out.end + RADIUS).min(h);
@@ -113,26 +141,21 @@ impl Strip {
                 blur_line(&self.line[m], &mut self.across[m][r * w..(r + 1) * w], kernel);
             }
         }
-        // Blur down one output row at a time, then sum its SSIM over the columns.
-        let mut total = 0.0;
-        for j in out {
+        // Blur down one output row at a time, then add its SSIM over the columns.
+        let cols = pair.cols.clone();
+        for (j, dst) in out.zip(dst.chunks_mut(cols.len())) {
             for m in 0..MOMENTS {
                 blur_down(&self.across[m], w, input.clone(), j, h, kernel, &mut self.down[m]);
             }
             let [mx, my, mxx, myy, mxy] = &self.down;
-            total += pair
-                .cols
-                .clone()
-                .map(|i| {
-                    let (ux, uy) = (mx[i], my[i]);
-                    let (vx, vy, cxy) = (mxx[i] - ux * ux, myy[i] - uy * uy, mxy[i] - ux * uy);
-                    let num = (2.0 * ux * uy + C1) * (2.0 * cxy + C2);
-                    let den = (ux * ux + uy * uy + C1) * (vx + vy + C2);
-                    f64::from(num / den)
-                })
-                .sum::<f64>();
+            for (d, i) in dst.iter_mut().zip(cols.clone()) {
+                let (ux, uy) = (mx[i], my[i]);
+                let (vx, vy, cxy) = (mxx[i] - ux * ux, myy[i] - uy * uy, mxy[i] - ux * uy);
+                let num = (2.0 * ux * uy + C1) * (2.0 * cxy + C2);
+                let den = (ux * ux + uy * uy + C1) * (vx + vy + C2);
+                *d += num / den;
+            }
         }
-        total
     }
 }
 
