@@ -2,27 +2,16 @@
 //! metric alone, and `quality` + `spectral` over the whole image and the top half, as one
 //! filter's row of the report costs.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use glam::Vec4;
-use texmap::metrics::{self, Region};
-use texmap::Image;
+#[path = "../tests/common/mod.rs"]
+mod common;
 
-/// A deterministic pseudo-random opaque image (splitmix64 colours in [0, 1)).
-fn noise(width: u32, height: u32, seed: u64) -> Image {
-    let mut state = seed;
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    };
-    Image::from_fn(width, height, |_, _| Vec4::new(next(), next(), next(), 1.0)).expect("valid size")
-}
+use common::noise_image;
+use criterion::{criterion_group, criterion_main, Criterion};
+use texmap::metrics::{self, Region};
 
 fn metrics_1024x768(c: &mut Criterion) {
-    let reference = noise(1024, 768, 1);
-    let test = noise(1024, 768, 2);
+    let reference = noise_image(1024, 768, 1);
+    let test = noise_image(1024, 768, 2);
     let (whole, top) = (Region::whole(&reference), Region::top_half(&reference));
     let mut group = c.benchmark_group("metrics_1024x768");
     group.sample_size(10);
