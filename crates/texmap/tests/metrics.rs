@@ -127,6 +127,55 @@ fn ssim_of_an_image_against_itself_is_exactly_one() {
     }
 }
 
+/// SSIM the slow way: per pixel and channel, the clipped 11×11 Gaussian window's moments in
+/// f64 on exactly sRGB-encoded values.
+fn ssim_direct(test: &Image, reference: &Image) -> f64 {
+    let g: Vec<f64> = (-5..=5).map(|d: i32| (-f64::from(d * d) / 4.5).exp()).collect();
+    let (w, h) = (test.width() as i64, test.height() as i64);
+    let enc = |v: f32| f64::from(texmap::color::linear_to_srgb(v.clamp(0.0, 1.0)));
+    let mut total = 0.0;
+    for j in 0..h {
+        for i in 0..w {
+            for c in 0..3 {
+                let (mut sw, mut mx, mut my, mut xx, mut yy, mut xy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                for dy in -5..=5i64 {
+                    for dx in -5..=5i64 {
+                        let (x, y) = (i + dx, j + dy);
+                        if x < 0 || y < 0 || x >= w || y >= h {
+                            continue;
+                        }
+                        let weight = g[(dx + 5) as usize] * g[(dy + 5) as usize];
+                        let a = enc(test.get(x as u32, y as u32)[c]);
+                        let b = enc(reference.get(x as u32, y as u32)[c]);
+                        sw += weight;
+                        (mx, my) = (mx + weight * a, my + weight * b);
+                        (xx, yy, xy) = (xx + weight * a * a, yy + weight * b * b, xy + weight * a * b);
+                    }
+                }
+                let (mx, my, xx, yy, xy) = (mx / sw, my / sw, xx / sw, yy / sw, xy / sw);
+                let (vx, vy, cxy) = (xx - mx * mx, yy - my * my, xy - mx * my);
+                let (c1, c2) = (1e-4, 9e-4);
+                total +=
+                    (2.0 * mx * my + c1) * (2.0 * cxy + c2) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+            }
+        }
+    }
+    total / (3 * w * h) as f64
+}
+
+#[test]
+fn ssim_matches_the_direct_definition() {
+    // Several 32-row strips, a width that is not a multiple of anything, and a distortion
+    // that leaves SSIM mid-range. 1e-4: the f32 moments and the encoding table (2e-5).
+    let reference = smooth_picture(57, 101);
+    let noise = noise_image(57, 101, 3);
+    let test = map(&reference, |i, j, t| t * 0.8 + (noise.get(i, j) - Vec4::splat(0.5)) * 0.2);
+    let fast = metrics::ssim(&test, &reference, Region::whole(&reference)).unwrap();
+    let slow = ssim_direct(&test, &reference);
+    assert!((fast - slow).abs() < 1e-4, "{fast} vs {slow}");
+    assert!(slow > 0.2 && slow < 0.9, "mid-range: {slow}");
+}
+
 #[test]
 fn ssim_falls_monotonically_with_added_noise() {
     let picture = smooth_picture(96, 64);
@@ -375,4 +424,26 @@ fn point_sampling_a_zone_plate_aliases_far_more_than_supersampling() {
     let super4 = metrics::spectral(&zone_plate(size, k, 4), &reference, whole).unwrap();
     assert!(point.aliasing > 10.0 * super4.aliasing, "point {} vs 4×4 {}", point.aliasing, super4.aliasing);
     assert!(point.aliasing > 0.1, "point sampling aliases visibly: {}", point.aliasing);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    // Sums are per row (or per fixed strip) in order, and FLIP's strips are exact: 1 and 3
+    // threads give the same bits. 200 rows make FLIP cut 3 strips on 3 threads.
+    let (test, reference) = (noise_image(150, 200, 1), smooth_picture(150, 200));
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let regions = [Region::whole(&reference), Region::top_half(&reference)];
+            let quality = metrics::quality_regions(&test, &reference, &regions).unwrap();
+            let spectral = metrics::spectral(&test, &reference, regions[0]).unwrap();
+            let flip = metrics::flip(&test, &reference).unwrap();
+            (quality, spectral, flip, metrics::error_map(&test, &reference).unwrap())
+        })
+    };
+    let (a, b) = (run(1), run(3));
+    assert!(a.0 == b.0, "quality {:?} {:?}", a.0, b.0);
+    assert!(a.1 == b.1, "spectral");
+    assert!(a.2 == b.2, "flip");
+    assert!(a.3 == b.3, "error map");
 }

@@ -221,6 +221,7 @@ fn blur_line(src: &[f32], dst: &mut [f32], kernel: &[f32; 2 * RADIUS + 1]) {
     let n = src.len();
     if n > 2 * RADIUS {
         let inner = &mut dst[RADIUS..n - RADIUS];
+        inner.fill(0.0);
         for (k, &weight) in kernel.iter().enumerate() {
             for (d, s) in inner.iter_mut().zip(&src[k..k + n - 2 * RADIUS]) {
                 *d += weight * s;
