@@ -24,17 +24,18 @@ import cv2
 import numpy as np
 
 
-def texmap_times(binary, repeats, out, filters):
+def texmap_times(binary, repeats, out, filters, cache):
+    """Render the figure-5 scene with `texmap compare`; its report.json has the median times."""
     extra = ["--filters", filters] if filters else []
     subprocess.run(
-        [binary, "compare", "--repeats", str(repeats), "--out", out, *extra],
+        [binary, "compare", "--scenes", "figure5", "--repeats", str(repeats), "--out", out, "--cache", cache, *extra],
         check=True,
         stdout=subprocess.DEVNULL,
     )
-    table = open(os.path.join(out, "report.md")).read()
-    times = {m.group(1): float(m.group(2)) / 1e3 for m in re.finditer(r"^\| (\S+) \| ([\d.]+) \|", table, re.M)}
-    times = dict(times)  # in the registry's order
-    scene = json.load(open(os.path.join(out, "scene.json")))
+    report = json.load(open(os.path.join(out, "report.json")))
+    scene = report["scenes"][0]
+    # In the registry's order.
+    times = {f["filter"]: f["render_ms"] / 1e3 for f in scene["filters"]}
     return times, scene
 
 
@@ -52,10 +53,11 @@ def main():
     ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--binary", default="target/release/texmap")
     ap.add_argument("--filters", default="", help="comma-separated texmap filters (default: all)")
+    ap.add_argument("--cache", default="target/peers-cache", help="where texmap compare keeps its reference")
     args = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
     with tempfile.TemporaryDirectory() as out:
-        times, scene = texmap_times(args.binary, args.repeats, out, args.filters)
+        times, scene = texmap_times(args.binary, args.repeats, out, args.filters, args.cache)
     n = scene["texture_width"]
     i = np.arange(n) // 16
     board = ((i[None, :] + i[:, None]) % 2).astype(np.float32)

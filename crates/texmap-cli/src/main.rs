@@ -6,6 +6,7 @@
 
 mod compare;
 mod parse;
+mod reference;
 mod warp;
 
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Warp(Box<warp::Args>),
     /// Render the survey's figure-5 scene with every filter: a labelled sheet and a table.
     Compare(compare::Args),
+    /// The ground truth of a scene: each pixel's exact pre-image averaged over the texture.
+    Reference(reference::Args),
     /// List the filters, one line each.
     Filters,
 }
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Warp(args) => warp::run(&args),
         Command::Compare(args) => compare::run(&args),
+        Command::Reference(args) => reference::run(&args),
         Command::Filters => {
             for &kind in texmap::filter::REGISTRY {
                 let default = if kind == texmap::filter::FilterKind::default() { " (default)" } else { "" };

@@ -5,6 +5,15 @@ use texmap::mapping::Homography;
 use texmap::texture::MAX_SIDE;
 use texmap::WrapMode;
 
+/// A reference pixel filter by name: `box` or `gaussian`.
+pub fn pixel_filter(s: &str) -> Result<texmap::reference::PixelFilter, String> {
+    use texmap::reference::PixelFilter;
+    PixelFilter::ALL
+        .into_iter()
+        .find(|f| f.name() == s)
+        .ok_or_else(|| format!("unknown pixel filter {s:?}; valid: box, gaussian"))
+}
+
 /// A `WxH` size, each side in 1..=65535 and the area within texmap's limit.
 pub fn size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not of the form WxH"))?;

@@ -196,7 +196,7 @@ fn the_default_filter_is_ewa_mip_and_options_reach_the_filter() {
 }
 
 #[test]
-fn compare_quick_writes_the_sheet_and_table() {
+fn compare_quick_writes_sheets_report_and_plot_and_reuses_its_references() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("cmp");
     let out = texmap(&["compare", "--quick", "--out", out_dir.to_str().unwrap()]);
@@ -205,8 +205,44 @@ fn compare_quick_writes_the_sheet_and_table() {
     for kind in texmap::filter::REGISTRY {
         assert!(table.contains(&format!("| {kind} |")), "{kind} missing from:\n{table}");
     }
-    let sheet = read(&out_dir.join("figure5.png"));
-    assert!(sheet.width() >= 2 * 256 && sheet.height() >= 192);
+    assert!(table.contains("The survey's prefiltering table"), "{table}");
+    for name in texmap::scene::NAMES {
+        assert!(table.contains(&format!("## Scene `{name}`")), "{name} missing");
+        let sheet = read(&out_dir.join(format!("{name}.png")));
+        assert!(sheet.width() >= 4 * 64 && sheet.height() >= 192, "{name}");
+    }
+    let plot = read(&out_dir.join("quality_vs_cost.png"));
+    assert!(plot.width() >= 1000);
+    // report.json is valid JSON with every filter of every scene (parsed by Python's json).
+    let json = out_dir.join("report.json");
+    let check = Command::new("python3")
+        .args([
+            "-c",
+            "import json, sys; r = json.load(open(sys.argv[1])); \
+             assert len(r['scenes']) == 5 and all(len(s['filters']) == int(sys.argv[2]) for s in r['scenes'])",
+            json.to_str().unwrap(),
+            &texmap::filter::REGISTRY.len().to_string(),
+        ])
+        .output()
+        .expect("python3 runs");
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    assert!(table.matches("sampled in").count() == 5, "first run samples every reference");
+    // A second run loads the references from the cache in OUT/cache.
+    let again = texmap(&["compare", "--quick", "--filters", "trilinear", "--out", out_dir.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let table = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert_eq!(table.matches("loaded from the cache").count(), 5, "{table}");
+}
+
+#[test]
+fn reference_writes_the_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ref.exr");
+    let out = texmap(&["reference", path.to_str().unwrap(), "--scene", "magnify", "--size", "64x48"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let image = read(&path);
+    assert_eq!((image.width(), image.height()), (64, 48));
+    assert!(image.texels().iter().all(|t| t.is_finite() && t.w > 0.99));
 }
 
 #[test]
@@ -254,6 +290,16 @@ fn bad_input_is_refused_with_a_clear_error_and_nothing_written() {
         (vec!["warp", inp, outp, "--quad", q, "--border", "1,0"], "--border"),
         (vec!["warp", inp, outp], "--quad"),
         (vec!["compare", "--size", "0x0", "--out", cmp_dir.to_str().unwrap()], "--size"),
+        (vec!["compare", "--scenes", "figure5,nope", "--out", cmp_dir.to_str().unwrap()], "scene"),
+        (
+            vec!["compare", "--samples-per-texel", "0", "--out", cmp_dir.to_str().unwrap()],
+            "samples_per_texel",
+        ),
+        (vec!["compare", "--texture", "/no/such.png", "--out", cmp_dir.to_str().unwrap()], "/no/such.png"),
+        (vec!["reference", outp, "--scene", "nope"], "scene"),
+        (vec!["reference", outp, "--pixel-filter", "tent"], "--pixel-filter"),
+        (vec!["reference", outp, "--max-samples", "0"], "max_samples"),
+        (vec!["reference", out_xyz.to_str().unwrap()], "out.xyz"),
     ];
     for (args, needle) in cases {
         let out = texmap(&args);

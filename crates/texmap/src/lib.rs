@@ -31,6 +31,7 @@ pub mod mapping;
 pub mod metrics;
 pub mod prefilter;
 pub mod probe;
+pub mod reference;
 pub mod report;
 pub mod scan;
 pub mod scene;

@@ -28,6 +28,8 @@ mod sat;
 mod stochastic;
 mod supersample;
 
+pub(crate) use self::supersample::Level0;
+
 pub use self::bilinear::Bilinear;
 pub use self::blinn_newell::{BlinnNewell, BlinnNewellOptions};
 pub use self::catmull::{Catmull, CatmullOptions};

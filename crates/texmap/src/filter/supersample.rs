@@ -190,10 +190,8 @@ pub struct Supersample<'t> {
     radius: f64,
     /// True when the kernel has negative lobes.
     signed: bool,
-    /// Periods of the two axes in texels (`W` for repeat, `2W` for mirror, 0 otherwise) and
-    /// their inverses (0 where the period is 0).
-    period: DVec2,
-    inverse: DVec2,
+    /// Bilinear reconstruction at level 0.
+    level0: Level0<'t>,
     /// Batches per lookup: 1, or the most an adaptive lookup may take.
     max_batches: u32,
 }
@@ -210,9 +208,6 @@ impl<'t> Supersample<'t> {
     /// As [`SupersampleOptions::validate`].
     pub fn new(texture: &'t Texture, options: &SupersampleOptions) -> Result<Self> {
         options.validate()?;
-        let wrap = texture.wrap();
-        let period = DVec2::new(wrap_period(wrap.s, texture.width()), wrap_period(wrap.t, texture.height()));
-        let inverse = DVec2::new(inverse_or_zero(period.x), inverse_or_zero(period.y));
         let max_batches = match options.pattern {
             SamplePattern::Adaptive => options.max_samples / (options.n * options.n),
             SamplePattern::Uniform | SamplePattern::Jittered => 1,
@@ -223,8 +218,7 @@ impl<'t> Supersample<'t> {
             weights: KernelTable::new(options.kernel, TableIndex::Distance),
             radius: options.kernel.radius(),
             signed: !options.kernel.is_nonnegative(),
-            period,
-            inverse,
+            level0: Level0::new(texture),
             max_batches,
         })
     }
@@ -264,22 +258,12 @@ impl<'t> Supersample<'t> {
                 let dy = -r + (f64::from(j) + jitter()) * cell;
                 let w = self.weights.at(dx.abs() as f32 * inv_r) * self.weights.at(dy.abs() as f32 * inv_r);
                 let colour = match pixel.mapping.texture_point(cx + dx, cy + dy) {
-                    Some(p) if p.is_finite() => self.bilinear(p, probe),
+                    Some(p) if p.is_finite() => self.level0.bilinear(p, probe),
                     _ => border,
                 };
                 acc.add(f64::from(w), colour, probe);
             }
         }
-    }
-
-    /// Bilinear interpolation at level-0 point `p`, periodic axes reduced in f64 first so that
-    /// far-away points on a tiled plane keep their sub-texel position: 4 reads, 3 multiplies.
-    #[inline(always)]
-    fn bilinear<P: Probe>(&self, p: DVec2, probe: &mut P) -> Rgba {
-        let u = reduce(p.x, self.period.x, self.inverse.x) as f32;
-        let v = reduce(p.y, self.period.y, self.inverse.y) as f32;
-        let (i, a) = bilinear_split(Vec4::new(u, v, u, v));
-        bilerp(self.texture.fetch_2x2(i[0], i[1], probe), a.x, a.y, probe)
     }
 }
 
@@ -400,6 +384,37 @@ impl Accumulator {
             self.sum_wc / self.sum_w
         };
         mean.as_vec4()
+    }
+}
+
+/// A texture's bilinear reconstruction at level 0 for points mapped exactly (supersampling,
+/// the ground-truth references), periodic axes reduced in f64 first so that far-away points
+/// on a tiled plane keep their sub-texel position.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Level0<'t> {
+    texture: &'t Texture,
+    /// Periods of the two axes in texels (`W` for repeat, `2W` for mirror, 0 otherwise) and
+    /// their inverses (0 where the period is 0).
+    period: DVec2,
+    inverse: DVec2,
+}
+
+impl<'t> Level0<'t> {
+    pub(crate) fn new(texture: &'t Texture) -> Self {
+        let wrap = texture.wrap();
+        let period = DVec2::new(wrap_period(wrap.s, texture.width()), wrap_period(wrap.t, texture.height()));
+        let inverse = DVec2::new(inverse_or_zero(period.x), inverse_or_zero(period.y));
+        Self { texture, period, inverse }
+    }
+
+    /// Bilinear interpolation at level-0 point `p` (texel centres at +0.5): 4 reads, 3
+    /// multiplies.
+    #[inline(always)]
+    pub(crate) fn bilinear<P: Probe>(&self, p: DVec2, probe: &mut P) -> Rgba {
+        let u = reduce(p.x, self.period.x, self.inverse.x) as f32;
+        let v = reduce(p.y, self.period.y, self.inverse.y) as f32;
+        let (i, a) = bilinear_split(Vec4::new(u, v, u, v));
+        bilerp(self.texture.fetch_2x2(i[0], i[1], probe), a.x, a.y, probe)
     }
 }
 

@@ -41,7 +41,7 @@ mod ssim;
 
 pub use self::flip::{flip, Flip, PIXELS_PER_DEGREE};
 pub use self::psnr::{error_map, psnr};
-pub use self::spectral::{spectral, Spectral, BAND_WIDTH, FLAT_FLOOR_RMS};
+pub use self::spectral::{spectral, Spectral, BAND_WIDTH, FLAT_FLOOR_RMS, SECTORS};
 pub use self::ssim::ssim;
 
 use crate::error::{Error, Result};

@@ -13,9 +13,15 @@ use crate::texture::{Image, Rgba};
 pub const BAND_WIDTH: f64 = 1.0 / 32.0;
 /// Bands from 0 up to the corner of the frequency plane, `√½ ≈ 0.707` cycles per pixel.
 const BANDS: usize = 23;
+/// Cells of the frequency plane: bands × orientation sectors.
+const CELLS: usize = BANDS * SECTORS;
 /// RMS luminance contrast of the floor that normalises a flat reference: the measures are
 /// divided by at least the windowed energy of a pattern of this RMS.
 pub const FLAT_FLOOR_RMS: f64 = 1e-3;
+/// Orientation sectors per band: the gain is fitted per band and orientation (over `[0, π)`,
+/// the spectrum of a real image being symmetric), so anisotropic blur — a square footprint
+/// on an elongated ellipse — is not averaged away by the other directions.
+pub const SECTORS: usize = 8;
 /// A band whose reference energy is below this fraction of the normaliser has no gain (0).
 const NEGLIGIBLE: f64 = 1e-12;
 
@@ -35,7 +41,7 @@ pub struct Spectral {
     pub reference_energy: Vec<f64>,
     /// Per band: the test's energy.
     pub test_energy: Vec<f64>,
-    /// Per band: the residual energy `Σ |T − g_b R|²`.
+    /// Per band: the residual energy `Σ |T − g_c R|²` of its cells.
     pub residual_energy: Vec<f64>,
     /// What blur and aliasing are divided by: `max(Σ_b E_R(b), floor)`.
     pub normaliser: f64,
@@ -54,21 +60,26 @@ impl Spectral {
 /// weights `0.2126 R + 0.7152 G + 0.0722 B`, linear light) of both images over the region,
 /// subtract each one's mean, multiply both by the same separable Hann window
 /// `sin²(π (x + ½) / n)`, and take the 2-D DFT, `T` and `R`, scaled so that energies are
-/// those of the windowed images (Parseval). Split the frequency plane into radial bands of
-/// width [`BAND_WIDTH`] = 1/32 cycle per pixel up to the corner (23 bands). In band `b`,
-/// `g_b = Re Σ T·conj(R) / Σ |R|²` is the least-squares gain of the reference's content (0
+/// those of the windowed images (Parseval). Split the frequency plane into cells: radial
+/// bands of width [`BAND_WIDTH`] = 1/32 cycle per pixel up to the corner (23 bands), each cut
+/// into [`SECTORS`] = 8 orientation sectors of 22.5° over `[0°, 180°)`. In cell `c`,
+/// `g_c = Re Σ T·conj(R) / Σ |R|²` is the least-squares gain of the reference's content (0
 /// when `Σ |R|²` is below 1e-12 of the normaliser). Then
 ///
-/// - `blur = Σ_b max(0, 1 − g_b)² E_R(b) / E`: the fraction of the reference's AC energy lost;
-/// - `aliasing = Σ_b Σ |T − g_b R|² / E`: the energy of content the reference does not have,
+/// - `blur = Σ_c max(0, 1 − g_c)² E_R(c) / E`: the fraction of the reference's AC energy lost;
+/// - `aliasing = Σ_c Σ |T − g_c R|² / E`: the energy of content the reference does not have,
 ///   relative to its AC energy (aliasing, noise, anything foreign);
 ///
-/// with `E = max(Σ_b E_R(b), floor)` and the floor the windowed energy of a luminance pattern
+/// with `E = max(Σ_c E_R(c), floor)` and the floor the windowed energy of a luminance pattern
 /// of RMS [`FLAT_FLOOR_RMS`] = 1e-3, so a flat reference region gives finite values (its
 /// aliasing is then the test's AC energy in units of that pattern's).
 ///
-/// The gain is fitted per band, not per frequency: a test whose response varies inside a
-/// band (a Gaussian blur does, a little) shows that variation as a small residual.
+/// The gain is fitted per cell, not per frequency: a test whose response varies inside a
+/// cell (a Gaussian blur does, a little) shows that variation as a small residual. Fitting
+/// per orientation matters for anisotropic footprints: trilinear's square footprint on a
+/// 45° ellipse loses the reference's content in some directions while it keeps (or aliases)
+/// others, which a radial band alone would average away. The per-band vectors in
+/// [`Spectral`] sum the sectors of each band.
 ///
 /// # Errors
 /// [`crate::Error::InvalidArgument`] naming `reference` when the sizes differ, or `region`
@@ -96,12 +107,14 @@ pub fn spectral(test: &Image, reference: &Image, region: Region) -> Result<Spect
 
     // Per band sums |T|², |R|², Re T·conj(R), per kx, added in kx order.
     let frequency = |k: usize, n: usize| (if 2 * k > n { k as f64 - n as f64 } else { k as f64 }) / n as f64;
-    let fy2: Vec<f64> = (0..h).map(|ky| frequency(ky, h).powi(2)).collect();
-    let columns: Vec<[[f64; 3]; BANDS]> = (0..w)
+    let fy: Vec<f64> = (0..h).map(|ky| frequency(ky, h)).collect();
+    let fy2: Vec<f64> = fy.iter().map(|f| f * f).collect();
+    let columns: Vec<[[f64; 3]; CELLS]> = (0..w)
         .into_par_iter()
         .map(|kx| {
-            let mut sums = [[0.0; 3]; BANDS];
-            let fx2 = frequency(kx, w).powi(2);
+            let mut sums = [[0.0; 3]; CELLS];
+            let fx = frequency(kx, w);
+            let fx2 = fx * fx;
             let mirror = &z[((w - kx) % w) * h..][..h];
             for (ky, &z1) in z[kx * h..][..h].iter().enumerate() {
                 let z2 = mirror[(h - ky) % h].conj();
@@ -109,7 +122,9 @@ pub fn spectral(test: &Image, reference: &Image, region: Region) -> Result<Spect
                 let d = z1 - z2;
                 let rk = Complex::new(d.im * 0.5, -d.re * 0.5);
                 let band = (((fx2 + fy2[ky]).sqrt() / BAND_WIDTH) as usize).min(BANDS - 1);
-                let s = &mut sums[band];
+                let angle = fy[ky].atan2(fx).rem_euclid(std::f64::consts::PI);
+                let sector = ((angle / std::f64::consts::PI * SECTORS as f64) as usize).min(SECTORS - 1);
+                let s = &mut sums[band * SECTORS + sector];
                 s[0] += tk.norm_sqr();
                 s[1] += rk.norm_sqr();
                 s[2] += tk.re * rk.re + tk.im * rk.im;
@@ -117,7 +132,7 @@ pub fn spectral(test: &Image, reference: &Image, region: Region) -> Result<Spect
             sums
         })
         .collect();
-    let mut sums = [[0.0; 3]; BANDS];
+    let mut sums = [[0.0; 3]; CELLS];
     for column in &columns {
         for (total, part) in sums.iter_mut().zip(column) {
             for (a, b) in total.iter_mut().zip(part) {
@@ -126,33 +141,37 @@ pub fn spectral(test: &Image, reference: &Image, region: Region) -> Result<Spect
         }
     }
 
-    // Energies of the windowed images (Parseval: Σ |X_k|² = N Σ |x|²).
+    // Energies of the windowed images (Parseval: Σ |X_k|² = N Σ |x|²), per cell.
     let n = (w * h) as f64;
-    let test_energy: Vec<f64> = sums.iter().map(|s| s[0] / n).collect();
-    let reference_energy: Vec<f64> = sums.iter().map(|s| s[1] / n).collect();
-    let cross: Vec<f64> = sums.iter().map(|s| s[2] / n).collect();
     let window_energy =
         window_x.iter().map(|v| v * v).sum::<f64>() * window_y.iter().map(|v| v * v).sum::<f64>();
     let floor = FLAT_FLOOR_RMS * FLAT_FLOOR_RMS * window_energy;
-    let normaliser = reference_energy.iter().sum::<f64>().max(floor);
-    let gain: Vec<f64> = (0..BANDS)
-        .map(|b| {
-            let er = reference_energy[b];
-            if er > NEGLIGIBLE * normaliser {
-                cross[b] / er
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    // Σ |T − g R|² = E_T − 2 g C + g² E_R.
-    let residual_energy: Vec<f64> = (0..BANDS)
-        .map(|b| {
-            let g = gain[b];
-            (test_energy[b] - 2.0 * g * cross[b] + g * g * reference_energy[b]).max(0.0)
-        })
-        .collect();
-    let lost: f64 = (0..BANDS).map(|b| (1.0 - gain[b]).max(0.0).powi(2) * reference_energy[b]).sum();
+    let normaliser = (sums.iter().map(|s| s[1]).sum::<f64>() / n).max(floor);
+    // Per cell: the gain, the residual Σ |T − g R|² = E_T − 2 g C + g² E_R, the energy lost.
+    let (mut residual_energy, mut lost) = (vec![0.0; BANDS], 0.0);
+    for (c, s) in sums.iter().enumerate() {
+        let (et, er, cross) = (s[0] / n, s[1] / n, s[2] / n);
+        let g = if er > NEGLIGIBLE * normaliser { cross / er } else { 0.0 };
+        residual_energy[c / SECTORS] += (et - 2.0 * g * cross + g * g * er).max(0.0);
+        lost += (1.0 - g).max(0.0).powi(2) * er;
+    }
+    // Per band (all orientations together), for the report.
+    let band = |k: usize| -> Vec<f64> {
+        (0..BANDS)
+            .map(|b| sums[b * SECTORS..(b + 1) * SECTORS].iter().map(|s| s[k]).sum::<f64>() / n)
+            .collect()
+    };
+    let (test_energy, reference_energy, cross) = (band(0), band(1), band(2));
+    let gain: Vec<f64> =
+        (0..BANDS)
+            .map(|b| {
+                if reference_energy[b] > NEGLIGIBLE * normaliser {
+                    cross[b] / reference_energy[b]
+                } else {
+                    0.0
+                }
+            })
+            .collect();
     Ok(Spectral {
         aliasing: residual_energy.iter().sum::<f64>() / normaliser,
         blur: lost / normaliser,
