@@ -15,12 +15,14 @@
 //! - [`scan`]: screen-order scanning that hands each pixel's footprint to a filter.
 //! - [`kernel`]: the filter kernels (box to Lanczos) and their lookup tables.
 //! - [`io`] and [`color`]: files in and out, sRGB transfer functions.
+//! - [`cv`]: OpenCV's conventions (flags, matrices, border modes, arrays) for the Python module.
 //!
 //! Conventions, fixed once: pixel and texel centres at `+0.5`; full pixel-to-pixel
 //! derivatives; filtering in linear light with premultiplied alpha.
 
 pub mod color;
 pub mod compare;
+pub mod cv;
 pub mod error;
 pub mod filter;
 pub mod io;

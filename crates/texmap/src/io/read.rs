@@ -88,8 +88,8 @@ fn limits() -> Limits {
 }
 
 /// Premultiplied texels from interleaved samples, `channels` (1–4) per texel; gray becomes
-/// R = G = B.
-fn texels<T: Copy>(
+/// R = G = B. Also what [`crate::cv`] decodes arrays with.
+pub(crate) fn texels<T: Copy>(
     samples: &[T],
     channels: usize,
     color: impl Fn(T) -> f32,

@@ -46,7 +46,7 @@ impl Layout {
 /// The straight (unpremultiplied) colour of `t`: colour / alpha, or 0 where alpha is not
 /// positive.
 #[inline]
-pub(super) fn straight(t: Rgba) -> Vec3 {
+pub(crate) fn straight(t: Rgba) -> Vec3 {
     if t.w > 0.0 {
         t.truncate() / t.w
     } else {

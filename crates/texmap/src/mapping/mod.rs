@@ -11,12 +11,14 @@
 mod affine;
 mod bilinear_patch;
 mod homography;
+mod remap;
 mod solve;
 mod triangle;
 
 pub use self::affine::Affine;
 pub use self::bilinear_patch::{BilinearMapping, BilinearPatch};
 pub use self::homography::{validate_quad, Homography};
+pub use self::remap::Remap;
 pub use self::triangle::Triangle;
 
 use glam::DVec2;
