@@ -136,9 +136,15 @@ impl BorderMode {
 /// |---|---|
 /// | `INTER_NEAREST`, `INTER_NEAREST_EXACT` | `mip-point` (point-sampled pyramid: no blur, no aliasing) |
 /// | `INTER_LINEAR` (default), `INTER_LINEAR_EXACT` | `ewa-mip` (Gaussian EWA on the pyramid) |
-/// | `INTER_CUBIC` | `ewa-mip` with `kernel=mitchell` (sharper than the Gaussian, slight ringing) |
+/// | `INTER_CUBIC` | `ewa-mip` with `kernel=bspline` (the cubic B-spline: sharper than the Gaussian) |
 /// | `INTER_AREA` | `sat-bilinear` (exact box over the footprint's bounding rectangle, as `resize`'s area average) |
-/// | `INTER_LANCZOS4` | `ewa-mip` with `kernel=lanczos:2` (sharpest; EWA maps the kernel's support onto the pixel's ellipse, and four lobes squeezed there would alias) |
+/// | `INTER_LANCZOS4` | `ewa-mip` with `kernel=lanczos:1` (Lanczos' main lobe, non-negative) |
+///
+/// EWA maps a kernel's whole support onto the pixel's ellipse, so the wider kernels come out
+/// sharper there, not blurrier. Kernels with negative lobes (Catmull-Rom, Mitchell's ⅓/⅓,
+/// Lanczos with `a ≥ 2`) are left out: EWA's weight sum over a small ellipse can then come
+/// close to zero and the normalized value overshoots without bound (measured on a minified
+/// checkerboard: values from −5 000 to 150 for Catmull-Rom).
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] naming `flags` for a value outside `0..=6`.
@@ -148,12 +154,12 @@ pub fn interpolation_filter(interpolation: i32) -> Result<(FilterKind, FilterOpt
         INTER_NEAREST | INTER_NEAREST_EXACT => FilterKind::MipPoint,
         INTER_LINEAR | INTER_LINEAR_EXACT => FilterKind::EwaMip,
         INTER_CUBIC => {
-            options.ewa_mip.kernel = Kernel::MITCHELL;
+            options.ewa_mip.kernel = Kernel::BSpline;
             FilterKind::EwaMip
         }
         INTER_AREA => FilterKind::SatBilinear,
         INTER_LANCZOS4 => {
-            options.ewa_mip.kernel = Kernel::Lanczos { a: 2.0 };
+            options.ewa_mip.kernel = Kernel::Lanczos { a: 1.0 };
             FilterKind::EwaMip
         }
         _ => {
@@ -232,7 +238,7 @@ mod tests {
         assert_eq!(kind(INTER_NEAREST), FilterKind::MipPoint);
         assert_eq!(kind(INTER_LINEAR), FilterKind::EwaMip);
         assert_eq!(kind(INTER_AREA), FilterKind::SatBilinear);
-        assert_eq!(interpolation_filter(INTER_CUBIC).unwrap().1.ewa_mip.kernel, Kernel::MITCHELL);
+        assert_eq!(interpolation_filter(INTER_CUBIC).unwrap().1.ewa_mip.kernel, Kernel::BSpline);
         assert_eq!(
             interpolation_filter(INTER_LANCZOS4).unwrap().1.ewa_mip.kernel,
             Kernel::Lanczos { a: 2.0 }

@@ -19,9 +19,9 @@ OpenCV flag           texmap filter
 ====================  =======================================================================
 INTER_NEAREST         ``mip-point`` (point-sampled pyramid)
 INTER_LINEAR          ``ewa-mip`` (Gaussian EWA on the pyramid; the default)
-INTER_CUBIC           ``ewa-mip`` with ``kernel=mitchell`` (sharper, slight ringing)
+INTER_CUBIC           ``ewa-mip`` with ``kernel=bspline`` (cubic B-spline; sharper)
 INTER_AREA            ``sat-bilinear`` (exact box over the footprint's bounding rectangle)
-INTER_LANCZOS4        ``ewa-mip`` with ``kernel=lanczos:2`` (sharpest)
+INTER_LANCZOS4        ``ewa-mip`` with ``kernel=lanczos:1`` (Lanczos main lobe)
 ====================  =======================================================================
 
 ``filter=`` names any texmap filter (:func:`filters` lists them; ``filter="bilinear"`` is
