@@ -40,9 +40,10 @@ impl Contiguous<'_> {
 }
 
 fn contiguous<'a, T: Element + Copy>(a: &'a PyReadonlyArrayDyn<'_, T>) -> Cow<'a, [T]> {
+    // `as_slice` also accepts Fortran order: only C order is the core's layout.
     match a.as_slice() {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+        Ok(s) if a.is_c_contiguous() => Cow::Borrowed(s),
+        _ => Cow::Owned(a.as_array().iter().copied().collect()),
     }
 }
 
@@ -256,7 +257,11 @@ pub fn dsize(obj: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
     })?;
     let side = |v: i64| u32::try_from(v).ok().filter(|&v| v > 0);
     match (side(w), side(h)) {
-        (Some(w), Some(h)) => Ok((w, h)),
+        (Some(w), Some(h)) => {
+            // The core's size limits, before any output is allocated.
+            texmap::texture::check_size("dsize", w, h).map_err(crate::error)?;
+            Ok((w, h))
+        }
         _ => Err(PyValueError::new_err(format!("dsize: ({w}, {h}) must be positive (width, height)"))),
     }
 }

@@ -27,6 +27,17 @@ pub(crate) fn error(e: texmap::Error) -> PyErr {
     }
 }
 
+/// `e` naming `name` where the core names the interpolation `flags` (remap calls it
+/// `interpolation`).
+fn rename_flags(e: texmap::Error, name: &str) -> texmap::Error {
+    match e {
+        texmap::Error::InvalidArgument { name: n, reason } if n == "flags" => {
+            texmap::Error::invalid(name, reason)
+        }
+        other => other,
+    }
+}
+
 /// Run `work` without the GIL, turning a panic into `RuntimeError`.
 pub(crate) fn detached<T: Send>(
     py: Python<'_>,
@@ -72,6 +83,7 @@ struct Common {
 impl Common {
     #[allow(clippy::too_many_arguments)]
     fn new(
+        flags_name: &str,
         interpolation: i32,
         border_mode: i32,
         border_value: &Bound<'_, PyAny>,
@@ -79,8 +91,8 @@ impl Common {
         colorspace: &str,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let (filter, filter_options) =
-            cv::filter_for(interpolation, filter, &option_pairs(options)?).map_err(error)?;
+        let (filter, filter_options) = cv::filter_for(interpolation, filter, &option_pairs(options)?)
+            .map_err(|e| error(rename_flags(e, flags_name)))?;
         let border = BorderMode::from_cv(border_mode).map_err(error)?;
         let border_value = convert::border_value(border_value, "border_value")?;
         let colorspace: Colorspace = colorspace.parse().map_err(error)?;
@@ -148,7 +160,7 @@ fn warp_perspective<'py>(
     let m = convert::matrix::<3, 3>(M, "M")?;
     let size = convert::dsize(dsize)?;
     let (interpolation, inverse) = cv::split_warp_flags(flags).map_err(error)?;
-    let common = Common::new(interpolation, border_mode, border_value, filter, colorspace, options)?;
+    let common = Common::new("flags", interpolation, border_mode, border_value, filter, colorspace, options)?;
     warp_into(py, src, size, dst, move |array, out| {
         cv::warp_perspective(array, m, inverse, size, &common.options, out)
     })
@@ -174,7 +186,7 @@ fn warp_affine<'py>(
     let m = convert::matrix::<2, 3>(M, "M")?;
     let size = convert::dsize(dsize)?;
     let (interpolation, inverse) = cv::split_warp_flags(flags).map_err(error)?;
-    let common = Common::new(interpolation, border_mode, border_value, filter, colorspace, options)?;
+    let common = Common::new("flags", interpolation, border_mode, border_value, filter, colorspace, options)?;
     warp_into(py, src, size, dst, move |array, out| {
         cv::warp_affine(array, m, inverse, size, &common.options, out)
     })
@@ -216,7 +228,8 @@ fn remap<'py>(
             (xs, ys, h, w)
         }
     };
-    let common = Common::new(interpolation, border_mode, border_value, filter, colorspace, options)?;
+    let common =
+        Common::new("interpolation", interpolation, border_mode, border_value, filter, colorspace, options)?;
     let side = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
     let (w, h) = (side(w), side(h));
     warp_into(py, src, (w, h), dst, move |array, out| {
