@@ -1,5 +1,6 @@
 //! `Texture`: a texture with its filters built once per name and kept, sampled in batches.
 
+use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -125,13 +126,11 @@ impl Texture {
             let State { built, stats } = &mut *state;
             let mut texels = vec![Rgba::ZERO; n];
             let probe = built.with_dependent_mut(|texture, filters| {
-                if !filters.contains_key(&kind) {
-                    filters.insert(kind, kind.build(texture)?);
-                }
-                match filters.get(&kind) {
-                    Some(f) => cv::sample_batch(f, texture.wrap().border, &uv, &jac, &mut texels),
-                    None => Ok(CountingProbe::new()),
-                }
+                let f = match filters.entry(kind) {
+                    Entry::Occupied(e) => e.into_mut(),
+                    Entry::Vacant(e) => e.insert(kind.build(texture)?),
+                };
+                cv::sample_batch(f, texture.wrap().border, &uv, &jac, &mut texels)
             })?;
             stats.merge(&probe);
             cv::encode(&texels, self.channels, self.colorspace, None, samples)

@@ -241,8 +241,13 @@ mod tests {
         assert_eq!(interpolation_filter(INTER_CUBIC).unwrap().1.ewa_mip.kernel, Kernel::BSpline);
         assert_eq!(
             interpolation_filter(INTER_LANCZOS4).unwrap().1.ewa_mip.kernel,
-            Kernel::Lanczos { a: 2.0 }
+            Kernel::Lanczos { a: 1.0 }
         );
+        // Every mapped kernel is non-negative (see the table's note).
+        for i in 0..=6 {
+            let (_, o) = interpolation_filter(i).unwrap();
+            assert!(o.ewa_mip.kernel.is_nonnegative(), "{i}");
+        }
         assert!(interpolation_filter(7).unwrap_err().to_string().starts_with("flags:"));
         // A name wins over the bits; options apply to the chosen filter.
         let opts = [("max-anisotropy".to_string(), "4".to_string())];

@@ -19,6 +19,9 @@ use crate::error::{Error, Result};
 use crate::io::{premultiplied_texels, straight};
 use crate::texture::{check_size, Image, Rgba};
 
+/// Pixels per parallel decoding or encoding task.
+const CHUNK: usize = 16 * 1024;
+
 /// The element type of an array.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SampleType {
@@ -277,11 +280,25 @@ fn decode_samples(samples: Samples<'_>, channels: u8, colorspace: Colorspace) ->
     let c = usize::from(channels);
     let float = |v: f32| if srgb { srgb_to_linear(v) } else { v };
     match samples {
-        Samples::U8(s) => premultiplied_texels(s, c, |v| encoding.decode_u8(v), decode_u8_linear),
-        Samples::U16(s) => premultiplied_texels(s, c, |v| encoding.decode_u16(v), decode_u16_linear),
-        Samples::F32(s) => premultiplied_texels(s, c, float, |a| a),
-        Samples::F64(s) => premultiplied_texels(s, c, |v| float(v as f32), |a| a as f32),
+        Samples::U8(s) => read(s, c, |v| encoding.decode_u8(v), decode_u8_linear),
+        Samples::U16(s) => read(s, c, |v| encoding.decode_u16(v), decode_u16_linear),
+        Samples::F32(s) => read(s, c, float, |a| a),
+        Samples::F64(s) => read(s, c, |v| float(v as f32), |a| a as f32),
     }
+}
+
+/// [`decode_samples`] for one sample type, in parallel over chunks of pixels.
+fn read<T: Copy + Sync>(
+    samples: &[T],
+    c: usize,
+    color: impl Fn(T) -> f32 + Sync,
+    alpha: impl Fn(T) -> f32 + Sync,
+) -> Vec<Rgba> {
+    let mut texels = vec![Rgba::ZERO; samples.len() / c];
+    texels.par_chunks_mut(CHUNK).zip(samples.par_chunks(CHUNK * c)).for_each(|(out, s)| {
+        out.copy_from_slice(&premultiplied_texels(s, c, &color, &alpha));
+    });
+    texels
 }
 
 /// The premultiplied linear colour of one pixel whose first `channels` samples are
@@ -306,9 +323,6 @@ pub fn pixel_rgba(values: [f64; 4], ty: SampleType, channels: u8, colorspace: Co
     };
     texels[0]
 }
-
-/// Pixels per parallel encoding task.
-const ENCODE_CHUNK: usize = 16 * 1024;
 
 /// Write `texels` into `out` as `channels` samples per pixel of `out`'s type, coded per
 /// `colorspace`; where `covered` is given, only the pixels it marks `true` are written (the
@@ -357,8 +371,8 @@ fn write<T: Send>(
     color: impl Fn(f32) -> T + Sync,
     alpha: impl Fn(f32) -> T + Sync,
 ) {
-    out.par_chunks_mut(ENCODE_CHUNK * c).enumerate().for_each(|(chunk, out)| {
-        let first = chunk * ENCODE_CHUNK;
+    out.par_chunks_mut(CHUNK * c).enumerate().for_each(|(chunk, out)| {
+        let first = chunk * CHUNK;
         for (k, px) in out.chunks_exact_mut(c).enumerate() {
             let n = first + k;
             if covered.is_some_and(|m| !m[n]) {
