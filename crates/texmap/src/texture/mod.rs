@@ -128,6 +128,68 @@ impl Texture {
         }
     }
 
+    /// Texels `(i0, j), …, (i1, j)` as one slice of the image when they lie inside it as given
+    /// or after moving the span by whole periods (the same texels [`Texture::fetch`] gives),
+    /// reporting `i1 − i0 + 1` reads; `None` (nothing read) when they do not (an empty span,
+    /// a border row, a span across a clamp, border or mirror edge or a period's end: use
+    /// [`Texture::fetch_row`] there).
+    #[inline(always)]
+    pub fn row_slice<P: Probe>(&self, i0: i32, i1: i32, j: i32, probe: &mut P) -> Option<&[Rgba]> {
+        let row = self.t.resolve(j)?;
+        let r0 = self.s.reduce(i0);
+        let r1 = i64::from(r0) + i64::from(i1) - i64::from(i0);
+        let w = self.image.width();
+        if r0 < 0 || r1 < i64::from(r0) || r1 >= i64::from(w) {
+            return None;
+        }
+        let n = (r1 - i64::from(r0)) as usize + 1;
+        probe.texel_reads(n as u32);
+        let start = row as usize * w as usize + r0 as usize;
+        Some(&self.image.texels()[start..start + n])
+    }
+
+    /// [`Texture::row_slice`] for the column `i`: texels `(i, j0), …, (i, j1)` as a
+    /// [`Strided`] view of the image, reporting `j1 − j0 + 1` reads; `None` (nothing read)
+    /// under the same conditions along the column.
+    #[inline(always)]
+    pub fn column_slice<P: Probe>(&self, i: i32, j0: i32, j1: i32, probe: &mut P) -> Option<Strided<'_>> {
+        let column = self.s.resolve(i)?;
+        let r0 = self.t.reduce(j0);
+        let r1 = i64::from(r0) + i64::from(j1) - i64::from(j0);
+        if r0 < 0 || r1 < i64::from(r0) || r1 >= i64::from(self.image.height()) {
+            return None;
+        }
+        let n = (r1 - i64::from(r0)) as usize + 1;
+        probe.texel_reads(n as u32);
+        let w = self.image.width() as usize;
+        let start = r0 as usize * w + column as usize;
+        Some(Strided { texels: &self.image.texels()[start..start + (n - 1) * w + 1], stride: w, len: n })
+    }
+
+    /// The rectangle of texels `i0..=i1 × j0..=j1` as a [`Window`] when it lies inside the
+    /// image as given or after moving periodic axes by whole periods (which reads the same
+    /// texels); `None` otherwise (near a clamp, border or mirror edge, or across a period's end).
+    /// Reads nothing by itself.
+    #[inline(always)]
+    pub fn window(&self, i0: i32, i1: i32, j0: i32, j1: i32) -> Option<Window<'_>> {
+        let (r0, s0) = (self.s.reduce(i0), self.t.reduce(j0));
+        let r1 = i64::from(r0) + i64::from(i1) - i64::from(i0);
+        let s1 = i64::from(s0) + i64::from(j1) - i64::from(j0);
+        let (w, h) = (self.image.width(), self.image.height());
+        if i1 < i0 || j1 < j0 || r0 < 0 || s0 < 0 || r1 >= i64::from(w) || s1 >= i64::from(h) {
+            return None;
+        }
+        Some(Window {
+            texels: self.image.texels(),
+            width: w as usize,
+            origin: s0 as usize * w as usize + r0 as usize,
+            i0,
+            j0,
+            columns: (i1 - i0) as u32,
+            rows: (j1 - j0) as u32,
+        })
+    }
+
     /// [`Texture::fetch_2x2`] for blocks not inside the texture as given (kept apart so the
     /// compiler can keep it out of the hot loops that inline the fast path).
     #[inline]
@@ -162,6 +224,89 @@ impl Texture {
         let k = (j as u32) as usize * w + i as usize;
         let block = self.image.texels().get(k..k + w + 2)?;
         Some([block[0], block[1], block[w], block[w + 1]])
+    }
+}
+
+/// A rectangle of a [`Texture`] that lies inside its image (periodic axes moved by whole
+/// periods, [`Texture::window`]): its rows and columns are read as slices with no wrap logic,
+/// the same texels [`Texture::fetch`] gives, each read reported to the probe.
+///
+/// Coordinates are the texture's; lines are clipped to the rectangle.
+#[derive(Clone, Copy, Debug)]
+pub struct Window<'a> {
+    texels: &'a [Rgba],
+    width: usize,
+    /// Image index of texel `(i0, j0)`.
+    origin: usize,
+    i0: i32,
+    j0: i32,
+    /// `i1 − i0` and `j1 − j0`.
+    columns: u32,
+    rows: u32,
+}
+
+impl<'a> Window<'a> {
+    /// Row `j`'s texels `i0..=i1`, clipped to the window (empty outside it); reports the
+    /// texels returned as reads.
+    #[inline(always)]
+    pub fn row<P: Probe>(&self, i0: i32, i1: i32, j: i32, probe: &mut P) -> &'a [Rgba] {
+        let y = j.wrapping_sub(self.j0) as u32;
+        let x0 = i0.wrapping_sub(self.i0).max(0);
+        let x1 = i1.wrapping_sub(self.i0).min(self.columns as i32);
+        if y > self.rows || x1 < x0 {
+            return &[];
+        }
+        let n = (x1 - x0) as usize + 1;
+        probe.texel_reads(n as u32);
+        let start = self.origin + y as usize * self.width + x0 as usize;
+        &self.texels[start..start + n]
+    }
+
+    /// Column `i`'s texels `j0..=j1`, clipped to the window (empty outside it); reports the
+    /// texels returned as reads.
+    #[inline(always)]
+    pub fn column<P: Probe>(&self, i: i32, j0: i32, j1: i32, probe: &mut P) -> Strided<'a> {
+        let x = i.wrapping_sub(self.i0) as u32;
+        let y0 = j0.wrapping_sub(self.j0).max(0);
+        let y1 = j1.wrapping_sub(self.j0).min(self.rows as i32);
+        if x > self.columns || y1 < y0 {
+            return Strided { texels: &[], stride: self.width, len: 0 };
+        }
+        let n = (y1 - y0) as usize + 1;
+        probe.texel_reads(n as u32);
+        let start = self.origin + y0 as usize * self.width + x as usize;
+        Strided { texels: &self.texels[start..start + (n - 1) * self.width + 1], stride: self.width, len: n }
+    }
+}
+
+/// Texels `k·stride` of a slice, `k < len`: one column of the image ([`Texture::column_slice`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Strided<'a> {
+    texels: &'a [Rgba],
+    stride: usize,
+    len: usize,
+}
+
+impl<'a> Strided<'a> {
+    /// How many texels.
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when there are none.
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Texel `k`.
+    ///
+    /// # Panics
+    /// When `k ≥ len`.
+    #[inline(always)]
+    pub fn get(&self, k: usize) -> Rgba {
+        self.texels[k * self.stride]
     }
 }
 
@@ -319,6 +464,76 @@ mod tests {
                             let want: Vec<Rgba> = (i0..=i1).map(|i| tex.fetch(i, j, &mut NoCount)).collect();
                             assert_eq!(got, want, "{s}/{t} row {j} from {i0} len {len}");
                             assert_eq!(p.pending_texel_reads(), len.max(0) as u64);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slices_and_windows_equal_fetch_per_texel() {
+        let img = Image::from_fn(5, 4, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
+        for s in Wrap::ALL {
+            for t in Wrap::ALL {
+                let tex = Texture::new(img.clone(), WrapMode { s, t, border: Vec4::splat(0.5) });
+                let texel = |i: i32, j: i32| tex.fetch(i, j, &mut NoCount);
+                for a in [-13, -6, -1, 0, 1, 2, 4, 5, 9] {
+                    for len in [1, 2, 3, 5, 6] {
+                        let b = a + len - 1;
+                        for c in [-5, -1, 0, 2, 3, 4, 8] {
+                            let mut p = CountingProbe::new();
+                            // A span inside the image as given always takes the slice.
+                            let inside_row = a >= 0 && b < 5 && (0..4).contains(&c);
+                            match tex.row_slice(a, b, c, &mut p) {
+                                Some(row) => {
+                                    let want: Vec<Rgba> = (a..=b).map(|i| texel(i, c)).collect();
+                                    assert_eq!(row, &want[..], "{s}/{t} row {c} {a}..={b}");
+                                    assert_eq!(p.pending_texel_reads(), len as u64);
+                                }
+                                None => {
+                                    assert!(!inside_row, "{s}/{t} row {c} {a}..={b}");
+                                    assert_eq!(p.pending_texel_reads(), 0);
+                                }
+                            }
+                            let mut p = CountingProbe::new();
+                            let inside_column = a >= 0 && b < 4 && (0..5).contains(&c);
+                            match tex.column_slice(c, a, b, &mut p) {
+                                Some(column) => {
+                                    assert_eq!(column.len(), len as usize);
+                                    for (k, j) in (a..=b).enumerate() {
+                                        assert_eq!(
+                                            column.get(k),
+                                            texel(c, j),
+                                            "{s}/{t} column {c} {a}..={b}"
+                                        );
+                                    }
+                                    assert_eq!(p.pending_texel_reads(), len as u64);
+                                }
+                                None => {
+                                    assert!(!inside_column, "{s}/{t} column {c} {a}..={b}");
+                                    assert_eq!(p.pending_texel_reads(), 0);
+                                }
+                            }
+                            // A window a..=b × c..=c+1: its rows and columns are the fetched texels.
+                            let inside = a >= 0 && b < 5 && c >= 0 && c + 1 < 4;
+                            let Some(w) = tex.window(a, b, c, c + 1) else {
+                                assert!(!inside, "{s}/{t} window {a}..={b} × {c}..={}", c + 1);
+                                continue;
+                            };
+                            for j in c..=c + 1 {
+                                let mut p = CountingProbe::new();
+                                let want: Vec<Rgba> = (a..=b).map(|i| texel(i, j)).collect();
+                                assert_eq!(w.row(a, b, j, &mut p), &want[..], "{s}/{t} window row {j}");
+                                assert_eq!(p.pending_texel_reads(), len as u64);
+                            }
+                            for i in a..=b {
+                                let column = w.column(i, c, c + 1, &mut NoCount);
+                                assert_eq!([column.get(0), column.get(1)], [texel(i, c), texel(i, c + 1)]);
+                            }
+                            // Outside the window: nothing.
+                            assert!(w.row(a, b, c + 2, &mut NoCount).is_empty());
+                            assert!(w.column(b + 1, c, c + 1, &mut NoCount).is_empty());
                         }
                     }
                 }

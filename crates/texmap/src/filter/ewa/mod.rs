@@ -222,7 +222,7 @@ impl Filter for Ewa {
         let (u, v) = self.levels.to_level(l, u, v);
         let (uc, vc) = (u - 0.5, v - 0.5);
         let texture = self.levels.level(l);
-        let sums = accumulate(texture, &self.weights, &m, uc, vc, probe);
+        let sums = accumulate(texture, &self.weights, &m, uc, vc, 0, probe);
         normalize(sums, texture, uc, vc, probe)
     }
 }

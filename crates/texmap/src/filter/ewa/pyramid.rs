@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::sum::{accumulate, accumulate_small, normalize, normalize_small, texel_at};
+use crate::filter::ewa::sum::{accumulate, normalize, texel_at};
 use crate::filter::ewa::weights::Weights;
 use crate::filter::mip::{fractional_level, top_d2, Periods};
 use crate::filter::{Filter, Pixel};
@@ -387,13 +387,7 @@ impl EwaMip {
         let (u, v) = self.levels.to_level(l, p.u, p.v);
         let texture = self.levels.level(l);
         let (uc, vc) = (u - 0.5, v - 0.5);
-        if let Some(short) = self.weights.short() {
-            let cap = self.small_reads[role as usize];
-            if let Some(sums) = accumulate_small(texture, short, &m, uc, vc, cap, probe) {
-                return normalize_small(sums, texture, uc, vc, probe);
-            }
-        }
-        let sums = accumulate(texture, &self.weights, &m, uc, vc, probe);
+        let sums = accumulate(texture, &self.weights, &m, uc, vc, self.small_reads[role as usize], probe);
         normalize(sums, texture, uc, vc, probe)
     }
 }

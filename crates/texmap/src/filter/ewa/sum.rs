@@ -5,10 +5,10 @@
 use glam::{DVec4, Vec4};
 
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::weights::{Short, Weights, SEGMENT};
+use crate::filter::ewa::weights::{Profile, Weights, WithProfile, SEGMENT};
 use crate::filter::mip::{bilerp, bilinear_split};
 use crate::probe::Probe;
-use crate::texture::{Rgba, Texture};
+use crate::texture::{Rgba, Strided, Texture, Window};
 
 /// Texel-centre coordinates are clamped to `±2^29` before indexing. Periodic axes are reduced
 /// to one period first, so this only moves clamp and border axes; an ellipse evaluated here
@@ -61,20 +61,47 @@ pub(crate) fn texel_bound(m: &Ellipse) -> f64 {
     std::f64::consts::PI * m.det().sqrt() + 2.0 * (hu + hv) + 1.0
 }
 
-/// The weighted sum `Σ w·T` and the weight sum `Σ w` of the EWA over `texture` for an ellipse
-/// `m` (level texels², the `+1` already added, so `det m ≥ 1`) centred at `(uc, vc)` in
-/// texel-centre coordinates (texel `i`'s centre is at `uc = i`). Segments of up to 64 texels
-/// are summed in f32, the totals in f64 (a level-0 lookup may sum 65 536 texels).
+/// The largest `m00` and `m11` (after the `+1`) the whole-box path takes: bounding-box
+/// half-widths up to 7.5 texels, so at most 16 texels a side.
+const SMALL_M: f64 = 7.5 * 7.5;
+
+/// Bounding-box half-widths at or past this (texels) are not evaluated (NaN included): the
+/// callers' cost caps keep every ellipse below it, and `|centre ± half-width| < 2^31` keeps the
+/// rounding helpers exact.
+const MAX_HALF_WIDTH: f64 = (1u64 << 28) as f64;
+
+/// One level's weighted sum `Σ w·T` and weight sum `Σ w`.
+pub(crate) enum Sums {
+    /// From the whole-box path: f32 (at most 256 terms).
+    Box(Vec4, f32),
+    /// From the line path: f64 totals of f32 segment sums.
+    Lines(DVec4, f64),
+}
+
+/// The EWA sums over `texture` for an ellipse `m` (level texels², the `+1` already added, so
+/// `det m ≥ 1`) centred at `(uc, vc)` in texel-centre coordinates (texel `i`'s centre is at
+/// `uc = i`), weighted by `weights`.
 ///
-/// The ellipse is walked along its longer bounding-box side, so each line holds many texels
-/// and few lines pay the per-line set-up: rows (through [`Texture::fetch_row`]) when it is
-/// wider than tall, columns (through [`Texture::fetch`]) otherwise. Each row `j` (offset
-/// `V = j − vc`) meets the ellipse `Q < 1` in the exact interval `U ∈ U* ± h` with
-/// `U* = m01·V/m11` and `h = √((1 − V²/m11)·det/m11)`, found in f64; inside it
-/// `Q = a (U − U*)² + V²/m11` with `a = m11/det`, evaluated directly per texel in f32 from
-/// `t = U − U*` (no running sums, so no drift along long rows: `Q` is within about `2^-22` of
-/// exact everywhere). Columns are the same with `u` and `v` exchanged. Wrap modes apply; one
-/// multiply is counted per texel.
+/// Two walks, the same weights `W(Q)` of the same texels up to f32 rounding:
+/// - **whole box**, for polynomial weights ([`Profile::BOX`]) when `m00, m11 ≤ 7.5²` and the
+///   box holds at most `max_box_reads` texels: every texel of the bounding box
+///   `[uc ± √m00] × [vc ± √m11]` row by row, weight 0 outside `Q < 1`, with no per-row square
+///   root or rounding. Reads up to `4 √(m00 m11) + 2(√m00 + √m11) + 1`; `max_box_reads` keeps
+///   it inside the caller's bound (0 turns the box off).
+/// - **lines** otherwise, along the longer bounding-box side (rows when wider than tall,
+///   columns otherwise), so few lines pay the per-line set-up: row `j` (offset `V = j − vc`)
+///   meets the ellipse `Q < 1` in the exact interval `U ∈ U* ± h` with `U* = m01·V/m11` and
+///   `h = √((1 − V²/m11)·det/m11)`, found in f64; inside it `Q = a (U − U*)² + V²/m11` with
+///   `a = m11/det`, evaluated directly per texel in f32 from `t = U − U*` (no running sums, so
+///   no drift along long rows: `Q` is within about `2^-22` of exact everywhere). Columns are
+///   the same with `u` and `v` exchanged. Segments of up to 64 texels are summed in f32, the
+///   totals in f64 (a level-0 lookup may sum 65 536 texels).
+///
+/// Each line is read as one slice of the level ([`Texture::row_slice`],
+/// [`Texture::column_slice`]) when it lies inside it (periodic axes moved by whole periods),
+/// texel by texel through [`Texture::fetch`] otherwise, and its weights are made four at a time
+/// ([`Profile::at`]) and used from registers. Wrap modes apply; one multiply is counted per
+/// texel. An ellipse past [`MAX_HALF_WIDTH`] (or NaN) reads nothing and sums to 0.
 #[inline(always)]
 pub(crate) fn accumulate<P: Probe>(
     texture: &Texture,
@@ -82,20 +109,141 @@ pub(crate) fn accumulate<P: Probe>(
     m: &Ellipse,
     uc: f64,
     vc: f64,
+    max_box_reads: i32,
     probe: &mut P,
-) -> (DVec4, f64) {
+) -> Sums {
+    struct Job<'a, 'p, P> {
+        lookup: Lookup<'a>,
+        probe: &'p mut P,
+    }
+    impl<P: Probe> WithProfile for Job<'_, '_, P> {
+        type Output = Sums;
+        #[inline(always)]
+        fn run<W: Profile>(self, weights: &W) -> Sums {
+            accumulate_with(&self.lookup, weights, self.probe)
+        }
+    }
+    weights.with(Job { lookup: Lookup { texture, m, uc, vc, max_box_reads }, probe })
+}
+
+/// The arguments of [`accumulate`] but the weights and the probe.
+struct Lookup<'a> {
+    texture: &'a Texture,
+    m: &'a Ellipse,
+    uc: f64,
+    vc: f64,
+    max_box_reads: i32,
+}
+
+/// [`accumulate`] for one weight representation.
+#[inline(always)]
+fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe: &mut P) -> Sums {
+    let &Lookup { texture, m, uc, vc, max_box_reads } = lookup;
+    let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
+    if !(hu < MAX_HALF_WIDTH && hv < MAX_HALF_WIDTH) {
+        return Sums::Lines(DVec4::ZERO, 0.0);
+    }
     let uc = uc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
     let vc = vc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
-    if m.m00 >= m.m11 {
-        lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, Rows(texture))
-    } else {
-        lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, Columns(texture))
+    let (x0, x1) = (first_inside(uc - hu), last_inside(uc + hu));
+    let (y0, y1) = (first_inside(vc - hv), last_inside(vc + hv));
+    // Inside the level (nearly always): lines are slices of one window, no wrap logic per line.
+    // A line's span is inside the box up to f64 rounding of its ends (far below a texel), so
+    // within one texel of it: the margin keeps every span whole.
+    let window = texture.window(x0 - 1, x1 + 1, y0 - 1, y1 + 1);
+    if W::BOX && m.m00 <= SMALL_M && m.m11 <= SMALL_M {
+        let (nx, ny) = ((x1 - x0 + 1).max(0), (y1 - y0 + 1).max(0));
+        if nx * ny <= max_box_reads {
+            let bounds = (x0, x1, y0, y1);
+            let (sum, weight) = match window {
+                Some(w) => whole_box(WindowRows(w), weights, m, uc, vc, bounds, probe),
+                None => whole_box(Rows(texture), weights, m, uc, vc, bounds, probe),
+            };
+            probe.multiplies((nx * ny) as u32);
+            return Sums::Box(sum, weight);
+        }
+    }
+    let (sum, weight) = match (m.m00 >= m.m11, window) {
+        (true, Some(w)) => lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, WindowRows(w)),
+        (false, Some(w)) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, WindowColumns(w)),
+        (true, None) => lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, Rows(texture)),
+        (false, None) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, Columns(texture)),
+    };
+    Sums::Lines(sum, weight)
+}
+
+/// A line of texels: `len` texels, texel `k` read by `at`.
+trait Line {
+    fn len(&self) -> usize;
+    fn at<P: Probe>(&self, k: usize, probe: &mut P) -> Rgba;
+}
+
+/// A row slice (its reads already reported).
+impl Line for &[Rgba] {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        <[Rgba]>::len(self)
+    }
+
+    #[inline(always)]
+    fn at<P: Probe>(&self, k: usize, _probe: &mut P) -> Rgba {
+        self[k]
     }
 }
 
-/// How [`lines`] reads the texels `x0..=x1` of line `y`, in order.
+/// A column slice (its reads already reported).
+impl Line for Strided<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        Strided::len(self)
+    }
+
+    #[inline(always)]
+    fn at<P: Probe>(&self, k: usize, _probe: &mut P) -> Rgba {
+        self.get(k)
+    }
+}
+
+/// A line across an edge or a period's end, read texel by texel through [`Texture::fetch`].
+struct Fetched<'a> {
+    texture: &'a Texture,
+    /// The first texel along the line and the line's index.
+    x0: i32,
+    y: i32,
+    len: usize,
+    /// Rows (`(x0 + k, y)`) or columns (`(y, x0 + k)`).
+    rows: bool,
+}
+
+impl Line for Fetched<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    #[inline(always)]
+    fn at<P: Probe>(&self, k: usize, probe: &mut P) -> Rgba {
+        let x = self.x0.wrapping_add(k as i32);
+        if self.rows {
+            self.texture.fetch(x, self.y, probe)
+        } else {
+            self.texture.fetch(self.y, x, probe)
+        }
+    }
+}
+
+/// Texels `x0..=x1` of line `y`.
+#[derive(Clone, Copy)]
+struct Span {
+    x0: i32,
+    x1: i32,
+    y: i32,
+}
+
+/// How [`lines`] and [`whole_box`] read a [`Span`]: a slice when the line lies inside the
+/// level, texel by texel otherwise; the weighted sums of `run` over it.
 trait Lines {
-    fn read<P: Probe, F: FnMut(Rgba)>(&self, x0: i32, x1: i32, y: i32, probe: &mut P, f: F);
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4);
 }
 
 /// Lines are rows: `x = i`, `y = j`.
@@ -103,8 +251,11 @@ struct Rows<'a>(&'a Texture);
 
 impl Lines for Rows<'_> {
     #[inline(always)]
-    fn read<P: Probe, F: FnMut(Rgba)>(&self, x0: i32, x1: i32, y: i32, probe: &mut P, f: F) {
-        self.0.fetch_row(x0, x1, y, probe, f);
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+        match self.0.row_slice(span.x0, span.x1, span.y, probe) {
+            Some(line) => run.over(&line, probe),
+            None => run.over(&fetched(self.0, span, true), probe),
+        }
     }
 }
 
@@ -113,132 +264,97 @@ struct Columns<'a>(&'a Texture);
 
 impl Lines for Columns<'_> {
     #[inline(always)]
-    fn read<P: Probe, F: FnMut(Rgba)>(&self, x0: i32, x1: i32, y: i32, probe: &mut P, mut f: F) {
-        // An exclusive range (x1 < 2^30): `RangeInclusive` iterates with an extra check.
-        for j in x0..x1 + 1 {
-            f(self.0.fetch(y, j, probe));
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+        match self.0.column_slice(span.y, span.x0, span.x1, probe) {
+            Some(line) => run.over(&line, probe),
+            None => run.over(&fetched(self.0, span, false), probe),
         }
     }
 }
 
-/// [`accumulate`] over lines along the first coordinate `x` (centre `xc`) stacked along the
-/// second, `y` (centre `yc`), for the ellipse `[[mxx, mxy], [mxy, myy]]` in `(x, y)`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn lines<P: Probe, L: Lines>(
-    mxx: f64,
-    mxy: f64,
-    myy: f64,
-    xc: f64,
-    yc: f64,
-    weights: &Weights,
-    probe: &mut P,
-    lines: L,
-) -> (DVec4, f64) {
-    let det = (mxx * myy - mxy * mxy).max(0.0);
-    let inv_myy = 1.0 / myy;
-    let slope = mxy * inv_myy;
-    let half_chord = (det * inv_myy).sqrt();
-    // Q = a t² + k along each line.
-    let a = (myy / det) as f32;
-    let hy = myy.sqrt();
-    let (y0, y1) = (first_inside(yc - hy), last_inside(yc + hy));
-    // Totals in f64; each segment in f32 with two accumulators each, alternating, which halves
-    // the add latency chains.
-    let mut total = DVec4::ZERO;
-    let mut total_weight = 0f64;
-    let mut buffer = [0f32; SEGMENT];
-    let mut dy = f64::from(y0) - yc;
-    // Exclusive ranges (|y1| < 2^30): `RangeInclusive` iterates with an extra check.
-    for y in y0..y1 + 1 {
-        // This line's span of the ellipse.
-        let k = dy * dy * inv_myy;
-        let centre = xc + slope * dy;
-        dy += 1.0;
-        if k.is_nan() || k >= 1.0 {
-            continue;
-        }
-        let h = half_chord * (1.0 - k).sqrt();
-        let (x0, x1) = (first_inside(centre - h), last_inside(centre + h));
-        let t0 = (f64::from(x0) - centre) as f32;
-        // Segments of at most SEGMENT texels (|x1| < 2^30, so no overflow): the weights
-        // first (independent of each other, so they pipeline), then the texels.
-        let mut start = x0;
-        while start <= x1 {
-            let end = x1.min(start + (SEGMENT as i32 - 1));
-            let n = (end - start + 1) as usize;
-            weights.fill(&mut buffer, n, a, k as f32, t0 + (start - x0) as f32);
-            let mut j = 0;
-            let mut sums = (Vec4::ZERO, Vec4::ZERO);
-            let mut weight = (0f32, 0f32);
-            lines.read(start, end, y, probe, |texel| {
-                let w = buffer[j % SEGMENT];
-                sums = (sums.1, sums.0 + texel * w);
-                weight = (weight.1, weight.0 + w);
-                j += 1;
-            });
-            probe.multiplies(n as u32);
-            total += (sums.0 + sums.1).as_dvec4();
-            total_weight += f64::from(weight.0 + weight.1);
-            start = end + 1;
-        }
+/// Rows of a [`Window`] (which holds every span whole: see [`accumulate_with`]).
+struct WindowRows<'a>(Window<'a>);
+
+impl Lines for WindowRows<'_> {
+    #[inline(always)]
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+        run.over(&self.0.row(span.x0, span.x1, span.y, probe), probe)
     }
-    (total, total_weight)
 }
 
-/// The largest `m00` and `m11` (after the `+1`) [`accumulate_small`] takes: bounding-box
-/// half-widths up to 7.5 texels, so at most 16 texels a side.
-const SMALL_M: f64 = 7.5 * 7.5;
+/// Columns of a [`Window`], as [`WindowRows`].
+struct WindowColumns<'a>(Window<'a>);
 
-/// [`accumulate`] for small ellipses with polynomial weights ([`Weights::short`]), summing the
-/// whole bounding box instead of each line's span; `None` (nothing read) when the ellipse is
-/// not small (`m00` or `m11` above 7.5², or not finite) or its box holds more than `max_reads`
-/// texels.
-///
-/// The box `[uc − √m00, uc + √m00] × [vc − √m11, vc + √m11]` holds the ellipse; its at most
-/// 16 × 16 texels are read row by row through [`Texture::fetch_row`], each row's 8 or 16
-/// weights evaluated as vectors of `Q = a t² + V²/m11` (`t = U − m01·V/m11`, `a = m11/det`,
-/// the line form of [`accumulate`], in f32 from f64 offsets of at most 8.5 texels, so `t` is
-/// within about 1e-6 texel and `Q` within about 2e-6 of exact) with weight 0 where `Q ≥ 1`. No per-row square root or
-/// rounding, and the sums stay in f32 (at most 256 terms). Reads: the box's texels (one
-/// multiply each), up to `4 √(m00 m11) + 2(√m00 + √m11) + 1`; the caller's `max_reads` keeps it
-/// inside its bound.
-#[inline(always)]
-pub(crate) fn accumulate_small<P: Probe>(
-    texture: &Texture,
-    short: &Short,
-    m: &Ellipse,
-    uc: f64,
-    vc: f64,
-    max_reads: i32,
-    probe: &mut P,
-) -> Option<(Vec4, f32)> {
-    if !((0.0..=SMALL_M).contains(&m.m00) && (0.0..=SMALL_M).contains(&m.m11)) {
-        return None;
+impl Lines for WindowColumns<'_> {
+    #[inline(always)]
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+        run.over(&self.0.column(span.y, span.x0, span.x1, probe), probe)
     }
-    let uc = uc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
-    let vc = vc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
-    let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
-    let (x0, x1) = (first_inside(uc - hu), last_inside(uc + hu));
-    let (y0, y1) = (first_inside(vc - hv), last_inside(vc + hv));
-    let (nx, ny) = ((x1 - x0 + 1).max(0), (y1 - y0 + 1).max(0));
-    if nx * ny > max_reads {
-        return None;
-    }
-    let sums = if nx <= 8 {
-        small_box::<P, 2>(texture, short, m, uc, vc, (x0, x1, y0, y1), probe)
-    } else {
-        small_box::<P, 4>(texture, short, m, uc, vc, (x0, x1, y0, y1), probe)
-    };
-    probe.multiplies((nx * ny) as u32);
-    Some(sums)
 }
 
-/// [`accumulate_small`] over the box `x0..=x1 × y0..=y1` with rows of at most `4 C` texels.
+/// The span read through [`Texture::fetch`] (empty when `x1 < x0`).
+#[cold]
+fn fetched(texture: &Texture, span: Span, rows: bool) -> Fetched<'_> {
+    let len = (i64::from(span.x1) - i64::from(span.x0) + 1).max(0) as usize;
+    Fetched { texture, x0: span.x0, y: span.y, len, rows }
+}
+
+/// The weights along one line: texel `k` has `s = 2Q − 1 = a2 (t0 + k)² + k2`.
+#[derive(Clone, Copy)]
+struct Run<'w, W> {
+    weights: &'w W,
+    a2: Vec4,
+    k2: Vec4,
+    t0: f32,
+}
+
+/// Lane offsets `0, 1, 2, 3`.
+const LANES: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
+
+impl<W: Profile> Run<'_, W> {
+    /// `(Σ w·T, Σ w)` over `line` (its weight sum in four lanes): the weights four at a time,
+    /// each texel scaled by its lane, two accumulators.
+    #[inline(always)]
+    fn over<L: Line, P: Probe>(self, line: &L, probe: &mut P) -> (Vec4, Vec4) {
+        let n = line.len();
+        let mut t = LANES + self.t0;
+        let (mut s0, mut s1) = (Vec4::ZERO, Vec4::ZERO);
+        let mut weight = Vec4::ZERO;
+        let mut k = 0;
+        while k + 4 <= n {
+            let w = self.weights.at(self.a2 * (t * t) + self.k2);
+            weight += w;
+            s0 += line.at(k, probe) * Vec4::splat(w.x) + line.at(k + 2, probe) * Vec4::splat(w.z);
+            s1 += line.at(k + 1, probe) * Vec4::splat(w.y) + line.at(k + 3, probe) * Vec4::splat(w.w);
+            k += 4;
+            t += 4.0;
+        }
+        let rest = n - k;
+        if rest > 0 {
+            // Only the first `rest` lanes are texels of the line.
+            let w = self.weights.at(self.a2 * (t * t) + self.k2);
+            let w = Vec4::select(LANES.cmplt(Vec4::splat(rest as f32)), w, Vec4::ZERO);
+            weight += w;
+            s0 += line.at(k, probe) * Vec4::splat(w.x);
+            if rest > 1 {
+                s1 += line.at(k + 1, probe) * Vec4::splat(w.y);
+            }
+            if rest > 2 {
+                s0 += line.at(k + 2, probe) * Vec4::splat(w.z);
+            }
+        }
+        (s0 + s1, weight)
+    }
+}
+
+/// The whole-box walk of [`accumulate`] over `x0..=x1 × y0..=y1`, read as `rows`:
+/// `Q = a t² + V²/m11` with `t = U − m01·V/m11`, in f32 from f64 offsets of at most 8.5 texels
+/// (so `t` is within about 1e-6 texel and `Q` within about 2e-6 of exact), weight 0 where
+/// `Q ≥ 1`; the sums in f32 (at most 256 terms).
 #[inline(always)]
-fn small_box<P: Probe, const C: usize>(
-    texture: &Texture,
-    short: &Short,
+fn whole_box<P: Probe, W: Profile, L: Lines>(
+    rows: L,
+    weights: &W,
     m: &Ellipse,
     uc: f64,
     vc: f64,
@@ -254,73 +370,93 @@ fn small_box<P: Probe, const C: usize>(
     let slope = (m.m01 * inv_myy) as f32;
     let inv_myy2 = (2.0 * inv_myy) as f32;
     let dx0 = (f64::from(x0) - uc) as f32;
-    let n = Vec4::splat((x1 - x0 + 1) as f32);
-    // Lane offsets, and which lanes are in the box (the others do not count toward Σ w).
-    let mut du = [Vec4::ZERO; C];
-    let mut live = [Vec4::ZERO; C];
-    for (c, (du, live)) in du.iter_mut().zip(&mut live).enumerate() {
-        let lanes = Vec4::new(0.0, 1.0, 2.0, 3.0) + (4 * c) as f32;
-        *du = lanes + dx0;
-        *live = Vec4::select(lanes.cmplt(n), Vec4::ONE, Vec4::ZERO);
-    }
     let mut dy = (f64::from(y0) - vc) as f32;
-    let mut sums = (Vec4::ZERO, Vec4::ZERO);
+    let mut sum = Vec4::ZERO;
     let mut weight = Vec4::ZERO;
-    let mut w = [Vec4::ZERO; C];
     // Exclusive range (|y1| < 2^30).
     for y in y0..y1 + 1 {
         // s = 2Q − 1 = 2a t² + (2V²/m11 − 1).
         let k2 = Vec4::splat(inv_myy2 * dy * dy - 1.0);
-        let centre = Vec4::splat(slope * dy);
+        let t0 = dx0 - slope * dy;
         dy += 1.0;
-        for c in 0..C {
-            let t = du[c] - centre;
-            w[c] = short.at(a2 * (t * t) + k2);
-            weight += w[c] * live[c];
+        let (s, w) = rows.sum(Span { x0, x1, y }, probe, Run { weights, a2, k2, t0 });
+        sum += s;
+        weight += w;
+    }
+    (sum, weight.element_sum())
+}
+
+/// The line walk of [`accumulate`]: lines along the first coordinate `x` (centre `xc`)
+/// stacked along the second, `y` (centre `yc`), for the ellipse `[[mxx, mxy], [mxy, myy]]` in
+/// `(x, y)`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lines<P: Probe, W: Profile, L: Lines>(
+    mxx: f64,
+    mxy: f64,
+    myy: f64,
+    xc: f64,
+    yc: f64,
+    weights: &W,
+    probe: &mut P,
+    lines: L,
+) -> (DVec4, f64) {
+    let det = (mxx * myy - mxy * mxy).max(0.0);
+    let inv_myy = 1.0 / myy;
+    let slope = mxy * inv_myy;
+    let half_chord = (det * inv_myy).sqrt();
+    // Q = a t² + k along each line; s = 2Q − 1.
+    let a2 = Vec4::splat((2.0 * myy / det) as f32);
+    let hy = myy.sqrt();
+    let (y0, y1) = (first_inside(yc - hy), last_inside(yc + hy));
+    let mut total = DVec4::ZERO;
+    let mut total_weight = 0f64;
+    let mut dy = f64::from(y0) - yc;
+    // Exclusive ranges (|y1| < 2^30): `RangeInclusive` iterates with an extra check.
+    for y in y0..y1 + 1 {
+        // This line's span of the ellipse.
+        let k = dy * dy * inv_myy;
+        let centre = xc + slope * dy;
+        dy += 1.0;
+        if k.is_nan() || k >= 1.0 {
+            continue;
         }
-        // The `C` vectors as `4 C` weights.
-        let lanes: [[f32; 4]; C] = w.map(|v| v.to_array());
-        let flat = lanes.as_flattened();
-        let mut j = 0;
-        texture.fetch_row(x0, x1, y, probe, |texel| {
-            sums = (sums.1, sums.0 + texel * flat[j & (4 * C - 1)]);
-            j += 1;
-        });
+        let h = half_chord * (1.0 - k).sqrt();
+        let (x0, x1) = (first_inside(centre - h), last_inside(centre + h));
+        let t0 = (f64::from(x0) - centre) as f32;
+        let k2 = Vec4::splat((2.0 * k - 1.0) as f32);
+        // Segments of at most SEGMENT texels (|x1| < 2^30, so no overflow).
+        let mut start = x0;
+        while start <= x1 {
+            let end = x1.min(start + (SEGMENT as i32 - 1));
+            let n = end - start + 1;
+            probe.multiplies(n as u32);
+            let run = Run { weights, a2, k2, t0: t0 + (start - x0) as f32 };
+            let (s, w) = lines.sum(Span { x0: start, x1: end, y }, probe, run);
+            total += s.as_dvec4();
+            total_weight += f64::from(w.element_sum());
+            start = end + 1;
+        }
     }
-    (sums.0 + sums.1, weight.element_sum())
+    (total, total_weight)
 }
 
-/// [`normalize`] for [`accumulate_small`]'s f32 sums: one reciprocal, four multiplies.
+/// `Σ w·T / Σ w` for [`accumulate`]'s sums, or, when the weights cancel to `Σ w ≤ 0`
+/// (negative-lobed kernels on tiny ellipses, or nothing read), the bilinear value at the
+/// centre: 4 more reads, always a convex combination.
 #[inline(always)]
-pub(crate) fn normalize_small<P: Probe>(
-    (sum, weight): (Vec4, f32),
-    texture: &Texture,
-    uc: f64,
-    vc: f64,
-    probe: &mut P,
-) -> Rgba {
-    if weight > 0.0 {
-        probe.multiplies(1);
-        return sum * weight.recip();
+pub(crate) fn normalize<P: Probe>(sums: Sums, texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
+    match sums {
+        Sums::Box(sum, weight) if weight > 0.0 => {
+            probe.multiplies(1);
+            sum * weight.recip()
+        }
+        Sums::Lines(sum, weight) if weight > 0.0 => {
+            probe.multiplies(1);
+            (sum * weight.recip()).as_vec4()
+        }
+        _ => bilinear_at(texture, uc, vc, probe),
     }
-    bilinear_at(texture, uc, vc, probe)
-}
-
-/// `Σ w·T / Σ w`, or, when the weights cancel to `Σ w ≤ 0` (negative-lobed kernels on tiny
-/// ellipses), the bilinear value at the centre: 4 more reads, always a convex combination.
-#[inline(always)]
-pub(crate) fn normalize<P: Probe>(
-    (sum, weight): (DVec4, f64),
-    texture: &Texture,
-    uc: f64,
-    vc: f64,
-    probe: &mut P,
-) -> Rgba {
-    if weight > 0.0 {
-        probe.multiplies(1);
-        return (sum * weight.recip()).as_vec4();
-    }
-    bilinear_at(texture, uc, vc, probe)
 }
 
 /// Bilinear interpolation of `texture` at texel-centre coordinates `(uc, vc)`.

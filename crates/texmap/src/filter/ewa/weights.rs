@@ -35,7 +35,7 @@ enum Form {
     /// Coefficients in `s = 2Q − 1`: Chebyshev interpolation at `degree + 1` nodes, converted
     /// to powers of `s`, split into the even and the odd powers (constant first), evaluated as
     /// `E(s²) + s·O(s²)`: two Horner chains of half the length, so half the latency.
-    Poly { even: Vec<f32>, odd: Vec<f32> },
+    Poly(Poly),
     /// [`Form::Poly`] of degree at most 7, padded with zeros to exactly 4 + 4 coefficients, so
     /// the evaluation unrolls with the coefficients in registers (the default Gaussian: 6).
     Short(Short),
@@ -46,7 +46,7 @@ enum Form {
 impl std::fmt::Debug for Weights {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let form = match &self.form {
-            Form::Poly { even, odd } => format!("polynomial of degree {}", even.len() + odd.len() - 1),
+            Form::Poly(p) => format!("polynomial of degree {}", p.even.len() + p.odd.len() - 1),
             Form::Short(_) => "polynomial of degree at most 7".to_string(),
             Form::Table(_) => format!("table of {} intervals", KernelTable::ENTRIES),
         };
@@ -66,10 +66,10 @@ impl Weights {
                     odd: [padded[1], padded[3], padded[5], padded[7]].map(Vec4::splat),
                 })
             }
-            Some(c) => Form::Poly {
+            Some(c) => Form::Poly(Poly {
                 even: c.iter().step_by(2).copied().collect(),
                 odd: c.iter().skip(1).step_by(2).copied().collect(),
-            },
+            }),
             None => Form::Table(KernelTable::new(kernel, TableIndex::RadiusSquared)),
         };
         Self { kernel, form }
@@ -83,62 +83,79 @@ impl Weights {
     /// True when the weights are a polynomial (no table reads).
     #[cfg(test)]
     pub(crate) fn is_polynomial(&self) -> bool {
-        matches!(self.form, Form::Poly { .. } | Form::Short(_))
+        matches!(self.form, Form::Poly(_) | Form::Short(_))
     }
 
-    /// The polynomial of degree at most 7, when the weights are one (the default Gaussian, the
-    /// box): four weights at a time from `s = 2Q − 1` with [`Short::at`].
+    /// Run `job` with the weights' representation, so the loops over texels are compiled for
+    /// each one.
     #[inline(always)]
-    pub(crate) fn short(&self) -> Option<&Short> {
+    pub(crate) fn with<J: WithProfile>(&self, job: J) -> J::Output {
         match &self.form {
-            Form::Short(short) => Some(short),
-            _ => None,
-        }
-    }
-
-    /// `out[j]` = the weight at `Q = a (t0 + j)² + k` for `j < n ≤ SEGMENT` (the slots
-    /// after `n`, up to the next multiple of 4, are overwritten too).
-    #[inline(always)]
-    pub(crate) fn fill(&self, out: &mut [f32; SEGMENT], n: usize, a: f32, k: f32, t0: f32) {
-        match &self.form {
-            Form::Short(short) => {
-                let (a2, k2) = (Vec4::splat(2.0 * a), Vec4::splat(2.0 * k - 1.0));
-                let mut t = Vec4::new(0.0, 1.0, 2.0, 3.0) + t0;
-                for chunk in out.chunks_exact_mut(4).take(n.div_ceil(4)) {
-                    chunk.copy_from_slice(&short.at(a2 * (t * t) + k2).to_array());
-                    t += 4.0;
-                }
-            }
-            Form::Poly { even, odd } => {
-                // Four texels at a time: t, Q, s = 2Q − 1, E(s²) + s·O(s²), zero outside.
-                let (a2, k2) = (Vec4::splat(2.0 * a), Vec4::splat(2.0 * k - 1.0));
-                let mut t = Vec4::new(0.0, 1.0, 2.0, 3.0) + t0;
-                for chunk in out.chunks_exact_mut(4).take(n.div_ceil(4)) {
-                    let s = a2 * (t * t) + k2;
-                    let s2 = s * s;
-                    let e = even.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
-                    let o = odd.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
-                    let w = Vec4::select(s.cmplt(Vec4::ONE), e + s * o, Vec4::ZERO);
-                    chunk.copy_from_slice(&w.to_array());
-                    t += 4.0;
-                }
-            }
-            Form::Table(table) => {
-                for (j, w) in out.iter_mut().take(n).enumerate() {
-                    let t = t0 + j as f32;
-                    *w = table.at(a * (t * t) + k);
-                }
-            }
+            Form::Short(short) => job.run(short),
+            Form::Poly(poly) => job.run(poly),
+            Form::Table(table) => job.run(table),
         }
     }
 
     /// The weight at one `Q` (for tests and one-off uses).
     #[cfg(test)]
     pub(crate) fn at(&self, q: f32) -> f32 {
-        let mut out = [0f32; SEGMENT];
-        // Q = a·0² + k.
-        self.fill(&mut out, 1, 0.0, q, 0.0);
-        out[0]
+        struct One(f32);
+        impl WithProfile for One {
+            type Output = f32;
+            fn run<W: Profile>(self, w: &W) -> f32 {
+                w.at(Vec4::splat(2.0 * self.0 - 1.0)).x
+            }
+        }
+        self.with(One(q))
+    }
+}
+
+/// The weights of four texels at once, from `s = 2Q − 1`.
+pub(crate) trait Profile {
+    /// True for the polynomials of degree at most 7, cheap enough that weighting a whole
+    /// bounding box (zeros outside the ellipse included) beats finding each line's span.
+    const BOX: bool;
+
+    /// The weights at `s = 2Q − 1` (four lanes), zero where `s ≥ 1` (`Q ≥ 1`) or NaN.
+    fn at(&self, s: Vec4) -> Vec4;
+}
+
+/// A job run with one weight representation ([`Weights::with`]).
+pub(crate) trait WithProfile {
+    type Output;
+    fn run<W: Profile>(self, weights: &W) -> Self::Output;
+}
+
+/// [`Form::Poly`]: the even and odd coefficients (constant first).
+#[derive(Clone)]
+pub(crate) struct Poly {
+    even: Vec<f32>,
+    odd: Vec<f32>,
+}
+
+impl Profile for Poly {
+    const BOX: bool = false;
+
+    #[inline(always)]
+    fn at(&self, s: Vec4) -> Vec4 {
+        // E(s²) + s·O(s²), zero outside.
+        let s2 = s * s;
+        let e = self.even.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
+        let o = self.odd.iter().rev().fold(Vec4::ZERO, |p, &c| p * s2 + c);
+        Vec4::select(s.cmplt(Vec4::ONE), e + s * o, Vec4::ZERO)
+    }
+}
+
+impl Profile for KernelTable {
+    const BOX: bool = false;
+
+    #[inline(always)]
+    fn at(&self, s: Vec4) -> Vec4 {
+        // Q = (s + 1)/2 (within an ulp of the Q that made s), the table's linear interpolation
+        // per lane; it is 0 for Q ≥ 1 or NaN.
+        let q = (s + 1.0) * 0.5;
+        Vec4::from_array(q.to_array().map(|q| KernelTable::at(self, q)))
     }
 }
 
@@ -150,10 +167,11 @@ pub(crate) struct Short {
     odd: [Vec4; 4],
 }
 
-impl Short {
-    /// The weights at `s = 2Q − 1` (four lanes), zero where `s ≥ 1` (`Q ≥ 1`) or NaN.
+impl Profile for Short {
+    const BOX: bool = true;
+
     #[inline(always)]
-    pub(crate) fn at(&self, s: Vec4) -> Vec4 {
+    fn at(&self, s: Vec4) -> Vec4 {
         let (e, o) = (&self.even, &self.odd);
         let s2 = s * s;
         let even = ((e[3] * s2 + e[2]) * s2 + e[1]) * s2 + e[0];
@@ -163,7 +181,7 @@ impl Short {
 }
 
 /// The lowest-degree polynomial in `s = 2Q − 1` within [`POLY_TOLERANCE`] of the profile on
-/// a fine grid of `[0, 1)`, evaluated in f32 as [`Weights::fill`] does; `None` if none up to
+/// a fine grid of `[0, 1)`, evaluated in f32 as [`Profile::at`] does; `None` if none up to
 /// [`MAX_DEGREE`] is.
 fn fit(kernel: Kernel) -> Option<Vec<f32>> {
     let g = |s: f64| Weights::profile(kernel, 0.5 * (s + 1.0));
@@ -247,16 +265,22 @@ mod tests {
     }
 
     #[test]
-    fn fill_matches_single_lookups_along_a_line() {
-        for kernel in [Kernel::default(), Kernel::CatmullRom] {
+    fn four_lanes_equal_four_single_lookups() {
+        // One kernel per representation: the Gaussian (short polynomial), a sharp Gaussian
+        // (longer polynomial), Catmull-Rom (table).
+        for kernel in [Kernel::default(), Kernel::Gaussian { alpha: 8.0 }, Kernel::CatmullRom] {
+            struct Lanes(Vec4);
+            impl WithProfile for Lanes {
+                type Output = (Vec4, [f32; 4]);
+                fn run<W: Profile>(self, w: &W) -> Self::Output {
+                    (w.at(self.0), self.0.to_array().map(|s| w.at(Vec4::splat(s)).x))
+                }
+            }
             let w = Weights::new(kernel);
-            let mut out = [0f32; SEGMENT];
-            let (a, k, t0) = (0.01f32, 0.3f32, -6.7f32);
-            w.fill(&mut out, 13, a, k, t0);
-            for (j, &got) in out.iter().enumerate().take(13) {
-                let t = t0 + j as f32;
-                let want = w.at(a * t * t + k);
-                assert!((got - want).abs() < 1e-6, "{kernel} {j}: {got} vs {want}");
+            for s in [Vec4::new(-1.0, -0.3, 0.7, 0.999), Vec4::new(1.0, f32::NAN, 0.0, 2.0)] {
+                let (four, single) = w.with(Lanes(s));
+                // The same arithmetic per lane: equal bits.
+                assert_eq!(four.to_array().map(f32::to_bits), single.map(f32::to_bits), "{kernel} at {s}");
             }
         }
     }
