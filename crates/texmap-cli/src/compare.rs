@@ -32,7 +32,8 @@ pub struct Args {
     /// Comma-separated filters to run (default: all).
     #[arg(long, value_delimiter = ',', value_parser = parse::filter)]
     pub filters: Option<Vec<FilterKind>>,
-    /// Screen size WxH for every scene (default 1024x768; 256x192 with --quick).
+    /// Screen size WxH for every scene (default 1024x768, 768x576 for tilted45 and natural;
+    /// 256x192 with --quick).
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// The most timed renders per filter (fewer once they take a second); the median is
@@ -59,14 +60,16 @@ pub struct Args {
 /// Run `texmap compare`.
 pub fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
-    let size = args.size.unwrap_or(scene::default_size(args.quick));
     let names: Vec<String> =
         args.scenes.clone().unwrap_or_else(|| scene::NAMES.iter().map(|s| s.to_string()).collect());
     let reference =
         ReferenceOptions { samples_per_texel: args.samples_per_texel, ..ReferenceOptions::default() };
     reference.validate()?;
     // Build every scene first: an unknown name or an unreadable texture fails before any work.
-    let scenes = names.iter().map(|name| args.texture.scene(name, size)).collect::<Result<Vec<_>>>()?;
+    let scenes = names
+        .iter()
+        .map(|name| args.texture.scene(name, args.size.unwrap_or(scene::default_size(name, args.quick))))
+        .collect::<Result<Vec<_>>>()?;
     let options = Options {
         filters: args.filters.clone().unwrap_or_else(|| FilterKind::all().collect()),
         repeats: if args.quick { 1 } else { args.repeats as usize },

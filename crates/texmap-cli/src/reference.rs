@@ -21,7 +21,7 @@ pub struct Args {
     /// The scene: figure5, tilted45, zoneplate, natural or magnify.
     #[arg(long, default_value = "figure5")]
     pub scene: String,
-    /// Screen size WxH (default 1024x768).
+    /// Screen size WxH (default: the scene's size in `texmap compare`, e.g. 1024x768).
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
     /// Pixel filter: box (the pixel's square) or gaussian (σ = 0.5 px, truncated at 1.5 px).
@@ -78,7 +78,7 @@ pub fn run(args: &Args) -> Result<()> {
         ..ReferenceOptions::default()
     };
     options.validate()?;
-    let size = args.size.unwrap_or(scene::default_size(false));
+    let size = args.size.unwrap_or(scene::default_size(&args.scene, false));
     let scene = args.texture.scene(&args.scene, size)?;
     let bar = ProgressBar::new(u64::from(scene.height));
     bar.set_style(

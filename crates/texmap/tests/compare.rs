@@ -8,7 +8,7 @@ use texmap::scene;
 fn quiet(_: compare::Step) {}
 
 fn run(name: &str, filters: &[FilterKind]) -> compare::SceneRun {
-    let (w, h) = scene::default_size(true);
+    let (w, h) = scene::default_size(name, true);
     let scene = scene::builtin(name, w, h).unwrap();
     let options = Options { filters: filters.to_vec(), repeats: 1, ..Options::default() };
     compare::run_scene(&scene, &options, &quiet).unwrap()

@@ -132,9 +132,9 @@ fn sampled_and_analytic_checkerboards_agree() {
 /// budget; there the two references must agree to 60 dB (RMS 1e-3) instead.
 #[test]
 fn doubling_the_budget_changes_psnr_by_less_than_a_tenth_of_a_db() {
-    let (w, h) = scene::default_size(true);
     let base = ReferenceOptions::default();
     for name in scene::NAMES {
+        let (w, h) = scene::default_size(name, true);
         let scene = scene::builtin(name, w, h).unwrap();
         let border = scene.texture.wrap().border;
         let source = Bilinear::new(&scene.texture);

@@ -9,6 +9,18 @@ use crate::metrics;
 use crate::report;
 use crate::texture::Image;
 
+/// Tiles narrower than this are enlarged (by pixel replication, an integer factor) so the
+/// labels fit and small `--quick` crops stay visible: 21 characters of the sheet's text.
+pub const MIN_TILE_WIDTH: u32 = 21 * 16;
+
+/// `image` enlarged `k`× by pixel replication.
+fn enlarge(image: &Image, k: u32) -> Result<Image> {
+    if k <= 1 {
+        return Ok(image.clone());
+    }
+    Image::from_fn(image.width() * k, image.height() * k, |i, j| image.get(i / k, j / k))
+}
+
 /// The error (per-pixel RMS over R, G, B, linear light) that the heat maps show at full scale.
 pub const HEAT_MAX: f32 = 0.25;
 
@@ -48,6 +60,8 @@ pub fn scene_sheet(run: &SceneRun) -> Result<Image> {
         tiles.push((label(r), crop(&r.image, c)?));
         tiles.push((format!("{} error", r.kind), heat));
     }
+    let k = MIN_TILE_WIDTH.div_ceil(w.max(1));
+    let tiles = tiles.into_iter().map(|(l, t)| Ok((l, enlarge(&t, k)?))).collect::<Result<Vec<_>>>()?;
     let refs: Vec<(String, &Image)> = tiles.iter().map(|(l, t)| (l.clone(), t)).collect();
     report::contact_sheet(&refs, 4)
 }

@@ -5,8 +5,9 @@
 //! 1. `figure5`: the survey's figure 5, a checkerboard plane receding to the horizon;
 //! 2. `tilted45`: the survey's 45° case, the checkerboard on a plane tilted about 60° from
 //!    the view direction and turned 45° in its plane, horizon above the screen;
-//! 3. `zoneplate`: a zone plate `cos(π r²/N)` twice the screen's width, minified 2×, where
-//!    aliasing shows as false rings;
+//! 3. `zoneplate`: a zone plate `cos(π r²/N)` three times the screen's width, minified 2.37×
+//!    and turned 7° (off the texel grid, so no filter degenerates to another), where aliasing
+//!    shows as false rings;
 //! 4. `natural`: fBm noise, hard edges and text-like strokes (natural image statistics) in
 //!    perspective;
 //! 5. `magnify`: a small texture of the same kind enlarged 8× (reconstruction quality).
@@ -123,12 +124,15 @@ impl GroundPlane {
 /// The names of the built-in scenes, in the order `texmap compare` runs them.
 pub const NAMES: [&str; 5] = ["figure5", "tilted45", "zoneplate", "natural", "magnify"];
 
-/// The screen size `texmap compare` uses for scene `name`: 1024×768, or 256×192 for `--quick`.
-pub fn default_size(quick: bool) -> (u32, u32) {
-    if quick {
-        (256, 192)
-    } else {
-        (1024, 768)
+/// The screen size `texmap compare` uses for scene `name`: 1024×768 (the survey's figure 5 and
+/// the benchmarks' size) except 768×576 for `tilted45` and `natural`, whose far halves are the
+/// slow direct methods' worst case (so the default run stays within two minutes); 256×192 for
+/// every scene with `--quick`.
+pub fn default_size(name: &str, quick: bool) -> (u32, u32) {
+    match (quick, name) {
+        (true, _) => (256, 192),
+        (false, "tilted45" | "natural") => (768, 576),
+        (false, _) => (1024, 768),
     }
 }
 
@@ -149,8 +153,8 @@ pub fn builtin(name: &str, width: u32, height: u32) -> Result<Scene> {
     crate::texture::check_size("size", width, height)?;
     let texture = match name {
         "figure5" | "tilted45" => board()?,
-        // Twice the screen's width, so every screen size sees the same picture, 2× minified.
-        "zoneplate" => Texture::new(zone_plate((2 * width).min(8192))?, WrapMode::uniform(Wrap::Clamp)),
+        // Three times the screen's width, so every screen size sees the same picture.
+        "zoneplate" => Texture::new(zone_plate((3 * width).min(8192))?, WrapMode::uniform(Wrap::Clamp)),
         "natural" => Texture::new(natural(2048, 2048, 1)?, WrapMode::uniform(Wrap::Repeat)),
         "magnify" => {
             let (w, h) = ((width / 8).max(1), (height / 8).max(1));
@@ -182,11 +186,14 @@ pub fn with_texture(name: &str, texture: Texture, width: u32, height: u32) -> Re
         }
         .texture_from_screen()
     };
-    // Texture centre at the screen centre, `s` texels per pixel.
-    let centred = |s: f64| {
+    // Texture centre at the screen centre, `s` texels per pixel, turned `degrees` in the screen.
+    let centred = |s: f64, degrees: f64| {
+        let (sin, cos) = degrees.to_radians().sin_cos();
+        let (a, b, c, d) = (s * cos, -s * sin, s * sin, s * cos);
+        let (cx, cy) = (w / 2.0, h / 2.0);
         Homography::from_rows([
-            [s, 0.0, tw / 2.0 - s * w / 2.0],
-            [0.0, s, th / 2.0 - s * h / 2.0],
+            [a, b, tw / 2.0 - a * cx - b * cy],
+            [c, d, th / 2.0 - c * cx - d * cy],
             [0.0, 0.0, 1.0],
         ])
     };
@@ -201,16 +208,18 @@ pub fn with_texture(name: &str, texture: Texture, width: u32, height: u32) -> Re
             plane(-0.18, 1.5, 45.0)?,
             [0.3, 0.0, 0.65, 0.25],
         ),
-        // The screen's width spans the texture's (2× minified for the built-in texture).
-        "zoneplate" => {
-            ("zone plate cos(π r²/N), its width across the screen", centred(tw / w)?, [0.5, 0.5, 0.85, 0.8])
-        }
+        // 0.79 × (texture width / screen width): 2.37× for the built-in texture, 3× the screen.
+        "zoneplate" => (
+            "zone plate cos(π r²/N) minified 2.37×, turned 7°",
+            centred(0.79 * tw / w, 7.0)?,
+            [0.5, 0.5, 0.85, 0.8],
+        ),
         "natural" => (
             "fBm noise, hard edges and text-like strokes, in perspective",
             plane(0.2, 0.75, 30.0)?,
             [0.3, 0.2, 0.65, 0.42],
         ),
-        "magnify" => ("a small texture enlarged 8×", centred(1.0 / 8.0)?, [0.35, 0.35, 0.65, 0.65]),
+        "magnify" => ("a small texture enlarged 8×", centred(1.0 / 8.0, 0.0)?, [0.35, 0.35, 0.65, 0.65]),
         _ => return Err(unknown(name)),
     };
     let at = |f: f64, n: u32| ((f * f64::from(n)).round() as u32).min(n);
