@@ -262,7 +262,7 @@ fn regions_select_pixels() {
     assert_eq!(metrics::ssim(&changed, &image, far).unwrap(), 1.0);
     // Spectral: zero to the rounding of the combined FFT (as against itself, below).
     let spectral = metrics::spectral(&changed, &image, far).unwrap();
-    assert!(spectral.aliasing < 1e-12 && spectral.blur < 1e-12);
+    assert!(spectral.aliasing < 1e-12 && spectral.blur < 1e-12, "{} {}", spectral.aliasing, spectral.blur);
 }
 
 #[test]

@@ -151,9 +151,16 @@ pub fn spectral(test: &Image, reference: &Image, region: Region) -> Result<Spect
     let (mut residual_energy, mut lost) = (vec![0.0; BANDS], 0.0);
     for (c, s) in sums.iter().enumerate() {
         let (et, er, cross) = (s[0] / n, s[1] / n, s[2] / n);
-        let g = if er > NEGLIGIBLE * normaliser { cross / er } else { 0.0 };
-        residual_energy[c / SECTORS] += (et - 2.0 * g * cross + g * g * er).max(0.0);
-        lost += (1.0 - g).max(0.0).powi(2) * er;
+        // A cell the reference leaves (all but) empty has nothing to lose: its test content is
+        // all residual, unless that too is below the rounding floor (at most 184 such cells of
+        // 1e-12 each, so the measures lose under 2e-10 by this).
+        if er > NEGLIGIBLE * normaliser {
+            let g = cross / er;
+            residual_energy[c / SECTORS] += (et - 2.0 * g * cross + g * g * er).max(0.0);
+            lost += (1.0 - g).max(0.0).powi(2) * er;
+        } else if et > NEGLIGIBLE * normaliser {
+            residual_energy[c / SECTORS] += et;
+        }
     }
     // Per band (all orientations together), for the report.
     let band = |k: usize| -> Vec<f64> {
