@@ -16,7 +16,7 @@ use crate::color::{
     ColorEncoding,
 };
 use crate::error::{Error, Result};
-use crate::io::{premultiplied_texels, straight};
+use crate::io::{premultiplied_texels_into, straight};
 use crate::texture::{check_size, Image, Rgba};
 
 /// Pixels per parallel decoding or encoding task.
@@ -296,7 +296,7 @@ fn read<T: Copy + Sync>(
 ) -> Vec<Rgba> {
     let mut texels = vec![Rgba::ZERO; samples.len() / c];
     texels.par_chunks_mut(CHUNK).zip(samples.par_chunks(CHUNK * c)).for_each(|(out, s)| {
-        out.copy_from_slice(&premultiplied_texels(s, c, &color, &alpha));
+        premultiplied_texels_into(out, s, c, &color, &alpha);
     });
     texels
 }

@@ -25,7 +25,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::str::FromStr;
 
-pub(crate) use self::read::texels as premultiplied_texels;
+pub(crate) use self::read::texels_into as premultiplied_texels_into;
 pub(crate) use self::write::straight;
 pub use crate::color::ColorEncoding;
 use crate::error::{Error, Result};

@@ -88,26 +88,36 @@ fn limits() -> Limits {
 }
 
 /// Premultiplied texels from interleaved samples, `channels` (1–4) per texel; gray becomes
-/// R = G = B. Also what [`crate::cv`] decodes arrays with.
+/// R = G = B. Also what [`crate::cv`] decodes arrays with (through [`texels_into`]).
 pub(crate) fn texels<T: Copy>(
     samples: &[T],
     channels: usize,
     color: impl Fn(T) -> f32,
     alpha: impl Fn(T) -> f32,
 ) -> Vec<Rgba> {
-    samples
-        .chunks_exact(channels)
-        .map(|p| {
-            let (rgb, a) = match *p {
-                [y] => (Vec3::splat(color(y)), 1.0),
-                [y, a] => (Vec3::splat(color(y)), alpha(a)),
-                [r, g, b] => (Vec3::new(color(r), color(g), color(b)), 1.0),
-                [r, g, b, a, ..] => (Vec3::new(color(r), color(g), color(b)), alpha(a)),
-                [] => (Vec3::ZERO, 0.0), // chunks_exact never yields an empty chunk
-            };
-            (rgb * a).extend(a)
-        })
-        .collect()
+    let mut out = vec![Rgba::ZERO; samples.len() / channels.max(1)];
+    texels_into(&mut out, samples, channels, color, alpha);
+    out
+}
+
+/// [`texels`] written into `out` (one texel per `channels` samples, as many as both hold).
+pub(crate) fn texels_into<T: Copy>(
+    out: &mut [Rgba],
+    samples: &[T],
+    channels: usize,
+    color: impl Fn(T) -> f32,
+    alpha: impl Fn(T) -> f32,
+) {
+    for (o, p) in out.iter_mut().zip(samples.chunks_exact(channels.max(1))) {
+        let (rgb, a) = match *p {
+            [y] => (Vec3::splat(color(y)), 1.0),
+            [y, a] => (Vec3::splat(color(y)), alpha(a)),
+            [r, g, b] => (Vec3::new(color(r), color(g), color(b)), 1.0),
+            [r, g, b, a, ..] => (Vec3::new(color(r), color(g), color(b)), alpha(a)),
+            [] => (Vec3::ZERO, 0.0), // chunks_exact never yields an empty chunk
+        };
+        *o = (rgb * a).extend(a);
+    }
 }
 
 #[cfg(test)]
