@@ -142,9 +142,12 @@ impl BorderMode {
 ///
 /// EWA maps a kernel's whole support onto the pixel's ellipse, so the wider kernels come out
 /// sharper there, not blurrier. Kernels with negative lobes (Catmull-Rom, Mitchell's ⅓/⅓,
-/// Lanczos with `a ≥ 2`) are left out: EWA's weight sum over a small ellipse can then come
-/// close to zero and the normalized value overshoots without bound (measured on a minified
-/// checkerboard: values from −5 000 to 150 for Catmull-Rom).
+/// Lanczos with `a ≥ 2`) are left out: EWA now keeps them bounded (within
+/// [`crate::filter::EwaMip::overshoot_bound`] of the texels' range, 1.5 for Catmull-Rom), but
+/// as radial kernels over the pixel's ellipse they ring and alias on figure 5 rather than
+/// sharpen usefully: distant-band RMS from the reference 0.19 for Catmull-Rom, 0.31 for
+/// Lanczos 3 and 0.19 for Lanczos 2, against 0.041 for the B-spline and 0.073 for the
+/// Gaussian (256×192, `tests/ewa.rs`).
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] naming `flags` for a value outside `0..=6`.

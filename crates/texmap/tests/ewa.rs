@@ -13,7 +13,7 @@ use glam::{DVec4, Vec4};
 use proptest::prelude::*;
 use texmap::filter::{Ewa, EwaMip, EwaMipOptions, EwaOptions, Filter, FilterKind, Pixel};
 use texmap::kernel::{Kernel, KernelTable, TableIndex};
-use texmap::mapping::{Affine, Footprint, Mapping};
+use texmap::mapping::{Affine, Footprint, Homography, Mapping};
 use texmap::prefilter::Pyramid;
 use texmap::probe::{CountingProbe, NoProbe, Probe};
 use texmap::scan::{self, Target};
@@ -111,15 +111,36 @@ proptest! {
 
 // --- Agreement with direct evaluation -------------------------------------------------------
 
-/// EWA written plainly in f64: `M = J Jᵀ + I` (scaled to a level by `(su, sv)` first), weight
-/// `k(√Q·R)` for `Q = dᵀ M⁻¹ d < 1` at every texel centre of a generous box, normalized; with
-/// the filters' documented fallback, bilinear at the centre, when the weights sum to `≤ 0`.
+/// The least semi-axis the filters give a kernel's ellipse: 1 texel (Heckbert's `+1`) for a
+/// non-negative kernel, else `R/r₀`, its radius over its first zero (found here by a scan in
+/// steps of `R/10⁴` and bisection).
+fn support(kernel: Kernel) -> f64 {
+    if kernel.is_nonnegative() {
+        return 1.0;
+    }
+    let r = kernel.radius();
+    let mut hi = (1..=10_000).map(|k| r * f64::from(k) / 1e4).find(|&x| kernel.eval(x) <= 0.0).unwrap();
+    let mut lo = hi - r / 1e4;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if kernel.eval(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    r / hi
+}
+
+/// EWA written plainly in f64: `M = J Jᵀ + s² I` (scaled to a level by `(su, sv)` first; `s`
+/// from [`support`]), weight `k(√Q·R)` for `Q = dᵀ M⁻¹ d < 1` at every texel centre of a
+/// generous box, normalized.
 ///
 /// Returns the value and the sum's condition `Σ|w| / Σw` (1 for non-negative kernels), which
 /// scales the rounding errors of negative lobes. `None` when the comparison is ill-posed: a
 /// texel within 1e-5 of the rim (`|Q − 1| < 1e-5`), where the f32 filter may classify it either
-/// way (the Gaussian's rim weight is e^−2, not 0), or weights that nearly cancel
-/// (`|Σw| < Σ|w|/20`).
+/// way (the Gaussian's rim weight is e^−2, not 0), or weights that cancel to `Σw < Σ|w|/2`,
+/// near where the filter may fall back to the Gaussian.
 fn direct_ewa(
     image: &Image,
     wrap: Wrap,
@@ -129,7 +150,8 @@ fn direct_ewa(
 ) -> Option<(Rgba, f64)> {
     let (ux, uy) = (f64::from(fp.du_dx) * s.0, f64::from(fp.du_dy) * s.0);
     let (vx, vy) = (f64::from(fp.dv_dx) * s.1, f64::from(fp.dv_dy) * s.1);
-    let (m00, m01, m11) = (ux * ux + uy * uy + 1.0, ux * vx + uy * vy, vx * vx + vy * vy + 1.0);
+    let s2 = support(kernel).powi(2);
+    let (m00, m01, m11) = (ux * ux + uy * uy + s2, ux * vx + uy * vy, vx * vx + vy * vy + s2);
     let det = m00 * m11 - m01 * m01;
     let (uc, vc) = (f64::from(fp.u) * s.0 - 0.5, f64::from(fp.v) * s.1 - 0.5);
     let (hu, hv) = (m00.sqrt() + 2.0, m11.sqrt() + 2.0);
@@ -150,18 +172,7 @@ fn direct_ewa(
             }
         }
     }
-    if weight.abs() < magnitude / 20.0 {
-        return None;
-    }
-    if weight > 0.0 {
-        return Some(((sum / weight).as_vec4(), magnitude / weight));
-    }
-    let (i, j) = (uc.floor(), vc.floor());
-    let (a, b) = (uc - i, vc - j);
-    let (i, j) = (i as i64, j as i64);
-    let bilinear = (at(i, j) * (1.0 - a) + at(i + 1, j) * a) * (1.0 - b)
-        + (at(i, j + 1) * (1.0 - a) + at(i + 1, j + 1) * a) * b;
-    Some((bilinear.as_vec4(), 1.0))
+    (weight >= magnitude / 2.0).then(|| ((sum / weight).as_vec4(), magnitude / weight))
 }
 
 /// `ewa` on a 1:1 identity warp is a Gaussian blur: with `J = I` the `+1` gives `M = 2I` and
@@ -505,4 +516,195 @@ fn ewa_mip_is_sharper_than_trilinear_and_does_not_alias_on_figure5() {
     assert!(mip < 0.9 * tri, "ewa-mip {mip:.4} is not clearly below trilinear {tri:.4}");
     assert!(mip < 0.6 * aliased, "ewa-mip {mip:.4} is not clearly below the aliasing filters' {aliased:.4}");
     assert!(ewa < 0.6 * aliased, "ewa {ewa:.4} is not clearly below the aliasing filters' {aliased:.4}");
+}
+
+// --- Signed kernels ---------------------------------------------------------------------------
+
+/// The minified scenes of the signed-kernel tests: figure 5 at 256×192 and a strongly minified
+/// perspective checkerboard (2-texel checks, 12 texels per pixel at the bottom, the horizon a
+/// tenth of the way down), with their textures' value range.
+fn minified_scenes() -> Vec<(&'static str, Texture, Homography, u32, u32)> {
+    let fig = scene::figure5(256, 192).unwrap();
+    let plane = scene::GroundPlane {
+        width: 160,
+        height: 120,
+        horizon: 0.1,
+        texels_per_pixel_at_bottom: 12.0,
+        rotation_degrees: 17.0,
+        look_at: [64.0, 64.0],
+    };
+    let board = scene::checkerboard(256, 2, Vec4::ZERO, Vec4::ONE).unwrap();
+    vec![
+        ("figure5", fig.texture.clone(), fig.mapping, fig.width, fig.height),
+        (
+            "checker",
+            Texture::new(board, WrapMode::uniform(Wrap::Repeat)),
+            plane.texture_from_screen().unwrap(),
+            160,
+            120,
+        ),
+    ]
+}
+
+/// Every kernel: its name, and the kernels of `texmap filters` with Lanczos 2 added.
+fn every_kernel() -> Vec<Kernel> {
+    let mut all = Kernel::ALL.to_vec();
+    all.push(Kernel::Lanczos { a: 2.0 });
+    all
+}
+
+/// The smallest and largest channel value of `texels`.
+fn value_range(texels: &[Rgba]) -> (f32, f32) {
+    texels.iter().fold((f32::MAX, f32::MIN), |(lo, hi), t| (lo.min(t.min_element()), hi.max(t.max_element())))
+}
+
+/// Both filters with `kernel` on every minified scene (figure 5, the extreme checkerboard):
+/// every output is finite and within the filter's stated overshoot bound `K` of the texels'
+/// range (`[lo − K w, hi + K w]`, `w = hi − lo`; the range includes the border colour and the
+/// target's, 0), and every lookup reads at most the filter's stated bound. Tolerance `1e-4 ·
+/// (1 + K)`: f32 weights within 4e-5 of the kernel and f32 segment sums, relative to a weight
+/// sum kept at least `τ Σ|w|`.
+///
+/// Before the fix (support mapped onto the `+1` ellipse, division by any positive `Σw`),
+/// figure 5 gave −125…126 for Catmull-Rom, −37…39 for Mitchell, −23…24 for Lanczos 2 and
+/// −254…255 for Lanczos 3.
+#[test]
+fn every_kernel_stays_within_its_stated_bound_on_minified_scenes() {
+    for (name, tex, mapping, w, h) in minified_scenes() {
+        let (lo, hi) = value_range(tex.image().texels());
+        let (lo, hi) =
+            (lo.min(0.0).min(tex.wrap().border.min_element()), hi.max(tex.wrap().border.max_element()));
+        let target = Target::new(w, h);
+        for kernel in every_kernel() {
+            let mip = EwaMip::new(&tex, &EwaMipOptions { kernel, ..Default::default() }).unwrap();
+            let ewa = Ewa::new(&tex, &EwaOptions { kernel, ..Default::default() }).unwrap();
+            let (mip_image, mip_probe) = scan::scan::<_, _, CountingProbe>(&mip, &mapping, &target).unwrap();
+            let (ewa_image, ewa_probe) = scan::scan::<_, _, CountingProbe>(&ewa, &mapping, &target).unwrap();
+            for (filter, image, probe, k, bound) in [
+                ("ewa-mip", mip_image, mip_probe, mip.overshoot_bound(), u64::from(mip.texel_read_bound())),
+                ("ewa", ewa_image, ewa_probe, ewa.overshoot_bound(), 1 << 16),
+            ] {
+                assert_eq!(k == 0.0, kernel.is_nonnegative(), "{kernel}: K = {k}");
+                let (got_lo, got_hi) = value_range(image.texels());
+                let margin = (k * f64::from(hi - lo)) as f32 + 1e-4 * (1.0 + k as f32);
+                let overshoot = (lo - got_lo).max(got_hi - hi).max(0.0) / (hi - lo);
+                eprintln!(
+                    "{name} {filter} {kernel}: [{got_lo:.4}, {got_hi:.4}], overshoot {overshoot:.4} of the \
+                     range (bound {k:.3}); reads mean {:.1}, max {} (bound {bound})",
+                    probe.mean_texel_reads(),
+                    probe.max_texel_reads
+                );
+                assert!(image.texels().iter().all(|t| t.is_finite()), "{name} {filter} {kernel}");
+                assert!(
+                    got_lo >= lo - margin && got_hi <= hi + margin,
+                    "{name} {filter} {kernel}: [{got_lo}, {got_hi}] outside [{lo}, {hi}] ± {margin}"
+                );
+                assert!(
+                    probe.max_texel_reads <= bound,
+                    "{name} {filter} {kernel}: {}",
+                    probe.max_texel_reads
+                );
+            }
+        }
+    }
+}
+
+/// Constant in, constant out, for every kernel (the signed ones included, fallback or not):
+/// footprints from magnification to 10^4 texels a pixel, every wrap mode, within 1e-5 relative
+/// (f32 sums, one division) — and the same for the fallback, a convex sum.
+#[test]
+fn every_kernel_keeps_a_constant_texture_constant() {
+    let c = Vec4::new(0.2, 0.7, 0.35, 0.9);
+    for wrap in Wrap::ALL {
+        let tex = Texture::new(Image::new(23, 17, c).unwrap(), WrapMode::uniform(wrap).with_border(c));
+        for kernel in every_kernel() {
+            let ewa =
+                Ewa::new(&tex, &EwaOptions { kernel, max_texels: Some(8192), ..Default::default() }).unwrap();
+            let mip = EwaMip::new(&tex, &EwaMipOptions { kernel, ..Default::default() }).unwrap();
+            for k in 0..400 {
+                let t = f64::from(k);
+                let scale = 10f64.powf(-1.5 + 5.5 * (t * 0.618).fract());
+                let j = jacobian(t * 0.37, scale, scale / (1.0 + 30.0 * (t * 0.41).fract()), (t * 0.7).sin());
+                let fp = footprint(40.0 * (t * 0.13).sin(), 30.0 * (t * 0.29).cos(), j);
+                for (name, out) in
+                    [("ewa", lookup(&ewa, &fp, &mut NoProbe)), ("ewa-mip", lookup(&mip, &fp, &mut NoProbe))]
+                {
+                    let err = ((out - c).abs() / c).max_element();
+                    assert!(err <= 1e-5, "{name} {wrap} {kernel}: {out} vs {c} ({fp:?})");
+                }
+            }
+        }
+    }
+}
+
+/// Signed kernels still sharpen: across a vertical step edge (0 | 1) minified 1.5× with a
+/// slight rotation, Catmull-Rom overshoots a little — above 0.5% of the step, below 25% and
+/// far below its bound of 1.5 (the continuous radial Catmull-Rom's step response overshoots
+/// by 0.14, more than the 1-D kernel's 0.04, since the radial kernel's ring weighs in by its
+/// circumference; sampled at texels, 0.175 measured) — and its 10–90% rise is at least 20%
+/// shorter than the Gaussian's (measured 0.61 against 1.59 pixels on `ewa`).
+#[test]
+fn catmull_rom_sharpens_a_mildly_minified_edge() {
+    let image = Image::from_fn(256, 64, |i, _| if i < 128 { Vec4::ZERO } else { Vec4::ONE }).unwrap();
+    let tex = Texture::new(image, WrapMode::uniform(Wrap::Clamp));
+    // Screen x ↦ texture u at 1.5 texels a pixel, the edge at screen x ≈ 42.7.
+    let (c, s) = (0.02f64.cos(), 0.02f64.sin());
+    let mapping = Affine::from_rows([[1.5 * c, -1.5 * s, 64.0], [1.5 * s, 1.5 * c, 8.0]]).unwrap();
+    let profile = |kernel: Kernel, mip: bool| -> Vec<f32> {
+        let target = Target::new(85, 24);
+        let image = if mip {
+            let f = EwaMip::new(&tex, &EwaMipOptions { kernel, ..Default::default() }).unwrap();
+            scan::scan::<_, _, NoProbe>(&f, &mapping, &target).unwrap().0
+        } else {
+            let f = Ewa::new(&tex, &EwaOptions { kernel, ..Default::default() }).unwrap();
+            scan::scan::<_, _, NoProbe>(&f, &mapping, &target).unwrap().0
+        };
+        (0..85).map(|x| image.get(x, 12).x).collect()
+    };
+    // The 10–90% rise in pixels, by linear interpolation of the first crossings.
+    let rise = |p: &[f32]| {
+        let cross = |level: f32| {
+            let i = p.iter().position(|&v| v >= level).unwrap();
+            i as f32 - (p[i] - level) / (p[i] - p[i - 1])
+        };
+        cross(0.9) - cross(0.1)
+    };
+    for mip in [false, true] {
+        let gaussian = profile(Kernel::default(), mip);
+        let catmull = profile(Kernel::CatmullRom, mip);
+        let overshoot = value_range(&catmull.iter().map(|&v| Vec4::splat(v)).collect::<Vec<_>>());
+        let overshoot = (-overshoot.0).max(overshoot.1 - 1.0);
+        let (rg, rc) = (rise(&gaussian), rise(&catmull));
+        eprintln!(
+            "edge ({}): rise gaussian {rg:.3} px, catmull-rom {rc:.3} px, overshoot {overshoot:.4}",
+            if mip { "ewa-mip" } else { "ewa" }
+        );
+        assert!((0.005..0.25).contains(&overshoot), "catmull-rom overshoot {overshoot}");
+        assert!(rc < 0.8 * rg, "catmull-rom rise {rc} is not clearly below the gaussian's {rg}");
+    }
+}
+
+/// Quality of every kernel on figure 5's distant band against the supersampled reference
+/// (printed for the record; asserted: the signed kernels are bounded, so no worse than
+/// bilinear's aliasing there).
+#[test]
+fn kernels_on_figure5_against_the_reference() {
+    let scene = scene::figure5(256, 192).unwrap();
+    let reference = common::supersampled_reference(&scene);
+    let target = Target::new(scene.width, scene.height).with_border(scene.texture.wrap().border);
+    let aliased = {
+        let filter = FilterKind::Bilinear.build(&scene.texture).unwrap();
+        common::rms_rows(&scan::warp(&filter, &scene.mapping, &target).unwrap(), &reference, 25..96)
+    };
+    for kernel in every_kernel() {
+        let mip = EwaMip::new(&scene.texture, &EwaMipOptions { kernel, ..Default::default() }).unwrap();
+        let ewa = Ewa::new(&scene.texture, &EwaOptions { kernel, ..Default::default() }).unwrap();
+        let rms = |image: Image| common::rms_rows(&image, &reference, 25..96);
+        let m = rms(scan::scan::<_, _, NoProbe>(&mip, &scene.mapping, &target).unwrap().0);
+        let e = rms(scan::scan::<_, _, NoProbe>(&ewa, &scene.mapping, &target).unwrap().0);
+        let all = |image: Image| common::rms_rows(&image, &reference, 0..192);
+        let ma = all(scan::scan::<_, _, NoProbe>(&mip, &scene.mapping, &target).unwrap().0);
+        eprintln!("figure 5 {kernel}: distant-band RMS ewa-mip {m:.4}, ewa {e:.4} (bilinear {aliased:.4}); whole image ewa-mip {ma:.4}");
+        assert!(m < aliased && e < aliased, "{kernel}: {m} / {e} vs bilinear {aliased}");
+    }
 }

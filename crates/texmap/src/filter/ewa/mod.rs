@@ -7,7 +7,9 @@
 //! the texels of each line's exact span of the ellipse (rows, or columns for ellipses taller
 //! than wide), weighted by the kernel's radial profile as a function of the quadratic form `Q`
 //! (no square root per texel): a polynomial in `Q` where one fits (the Gaussians, the box,
-//! Lanczos), otherwise [`crate::kernel::KernelTable`]'s table in `Q`.
+//! Lanczos), otherwise [`crate::kernel::KernelTable`]'s table in `Q`. Kernels with negative
+//! lobes get a wider ellipse and a guarded normalisation, which bound their overshoot
+//! (`weights.rs`, `Lobes`).
 //!
 //! Files: `sum.rs` (one level's weighted sum), `weights.rs` (the weight function),
 //! `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
@@ -31,7 +33,7 @@ use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions};
 use crate::probe::Probe;
 use crate::texture::{Rgba, Texture, MAX_TEXELS};
 
-use self::sum::{accumulate, normalize, texel_bound};
+use self::sum::{filtered, texel_bound};
 use self::weights::Weights;
 
 /// Options of [`Ewa`].
@@ -92,17 +94,24 @@ impl EwaOptions {
 /// `u − ½, v − ½`; rows, or columns when the ellipse is taller than wide), weighted by
 /// [`EwaOptions::kernel`] at `Q` (its support mapped onto the ellipse; within 2e-6 of the
 /// default Gaussian, 2e-5 for table kernels), and divides by the weight sum (f64 totals of
-/// f32 segment sums). Weights that cancel (`Σ w ≤ 0`, negative-lobed kernels on tiny
-/// ellipses) fall back to bilinear at the centre. Every wrap mode; periodic axes are reduced by
-/// whole periods first.
+/// f32 segment sums). Every wrap mode; periodic axes are reduced by whole periods first.
+///
+/// Kernels with negative lobes (Catmull-Rom, Mitchell, Lanczos with `a > 1`) add `s² I`
+/// instead of `I`, `s = R/r₀` the kernel's radius over its first zero (2 for Catmull-Rom, 3 for
+/// Lanczos 3), so the positive core spans at least a texel and the weights cannot cancel
+/// between texel centres; a sum whose weights still cancel below `τ = ρ/2` of their magnitude
+/// (`ρ = ∬k/∬|k|`) is replaced by the default Gaussian's sum over the same ellipse. Outputs are
+/// then within [`Ewa::overshoot_bound`] of the texels' range (derivation on the weights,
+/// `filter/ewa/weights.rs`), at about `s²` times the reads, twice that at most with the
+/// fallback, which the budget counts.
 ///
 /// Cost: about `π a' b'` texel reads and as many multiplies (`a' = √(a²+1)`, `b' = √(b²+1)`
 /// the semi-axes after the `+1`): unbounded as the footprint grows (toward a horizon), which is
 /// why [`EwaOptions::max_texels`] exists. A lookup whose read bound `π a' b' + 2hu + 2hv + 1`
 /// exceeds it is evaluated on the finest pyramid level `l` where the bound fits (the ellipse
 /// scaled to the level by [`Pyramid::scale`] before the `+1`), so no lookup reads more than
-/// `max_texels`; when even the coarsest level does not fit, the coarsest texel under the centre
-/// is returned. A non-finite centre gives the border colour, a non-finite Jacobian the coarsest
+/// `max_texels` (a signed kernel's bound counts both passes); when even the coarsest level does
+/// not fit, the coarsest texel under the centre is returned. A non-finite centre gives the border colour, a non-finite Jacobian the coarsest
 /// texel.
 #[derive(Clone, Debug)]
 pub struct Ewa {
@@ -110,6 +119,8 @@ pub struct Ewa {
     levels: EwaLevels,
     weights: Weights,
     max_texels: f64,
+    /// Walks a lookup may take: 1, or 2 for kernels with negative lobes (the fallback).
+    passes: f64,
     options: EwaOptions,
 }
 
@@ -125,7 +136,9 @@ impl Ewa {
     /// Build the filter (and the pyramid of its budget) for `texture`.
     ///
     /// # Errors
-    /// Invalid options ([`EwaOptions::validate`]); whatever [`Pyramid::build`] reports.
+    /// Invalid options ([`EwaOptions::validate`]; `max_texels` below the smallest ellipse's
+    /// cost for a kernel with negative lobes, e.g. 44 for Catmull-Rom); whatever
+    /// [`Pyramid::build`] reports.
     pub fn new(texture: &Texture, options: &EwaOptions) -> Result<Self> {
         Self::with_progress(texture, options, no_progress())
     }
@@ -144,16 +157,39 @@ impl Ewa {
     /// `options.pyramid` is not used.
     ///
     /// # Errors
-    /// Invalid options ([`EwaOptions::validate`]).
+    /// As [`Ewa::new`], but for the pyramid's.
     pub fn from_pyramid(pyramid: Arc<Pyramid>, options: &EwaOptions) -> Result<Self> {
         options.validate()?;
         let max_texels = f64::from(options.max_texels.unwrap_or(Ewa::SAFETY_TEXELS).min(Ewa::SAFETY_TEXELS));
-        Ok(Self {
-            levels: EwaLevels::new(pyramid, 1.0),
-            weights: Weights::new(options.kernel),
-            max_texels,
-            options: *options,
-        })
+        let weights = Weights::new(options.kernel);
+        let passes = if weights.lobes().is_some() { 2.0 } else { 1.0 };
+        // The smallest ellipse, a zero footprint's `s² I`, must fit the budget.
+        let smallest =
+            passes * texel_bound(&weights.reconstructed(&Ellipse { m00: 0.0, m01: 0.0, m11: 0.0 }));
+        if smallest > max_texels {
+            return Err(Error::invalid(
+                "max_texels",
+                format!(
+                    "{max_texels} is below {}, the smallest ellipse's cost with kernel {} (its negative \
+                     lobes widen the ellipse to {:.2} texels and may take a second pass)",
+                    smallest.ceil(),
+                    options.kernel,
+                    weights.support()
+                ),
+            ));
+        }
+        Ok(Self { levels: EwaLevels::new(pyramid, 1.0), weights, max_texels, passes, options: *options })
+    }
+
+    /// The bound `K` on the overshoot: every output channel lies within `[lo − K(hi − lo),
+    /// hi + K(hi − lo)]` for texels (and border colour) read in `[lo, hi]`, up to f32 rounding.
+    ///
+    /// 0 for non-negative kernels (a convex combination); `1/ρ − ½` for a kernel with negative
+    /// lobes, `ρ = ∬k/∬|k|` (1.5 for Catmull-Rom, 0.83 for Mitchell's ⅓/⅓, 1.55 for Lanczos 2,
+    /// 3.0 for Lanczos 3). The derivation and the widened support that keeps sums away from
+    /// it are in the type's documentation.
+    pub fn overshoot_bound(&self) -> f64 {
+        self.weights.overshoot()
     }
 
     /// The options the filter was built with.
@@ -171,11 +207,11 @@ impl Ewa {
         self.levels.pyramid().memory_bytes()
     }
 
-    /// The ellipse of level-0 ellipse `e` on level `l`, with the `+1`.
+    /// The ellipse of level-0 ellipse `e` on level `l`, with the reconstruction term.
     #[inline(always)]
     fn on_level(&self, e: &Ellipse, l: usize) -> Ellipse {
         let (su, sv) = self.levels.scale(l);
-        e.scaled(su, sv).plus_identity()
+        self.weights.reconstructed(&e.scaled(su, sv))
     }
 
     /// The finest level whose read bound fits the budget, if any.
@@ -183,7 +219,7 @@ impl Ewa {
     #[inline(never)]
     fn budget(&self, e: &Ellipse) -> Option<usize> {
         let top = self.levels.top();
-        let fits = |l: usize| texel_bound(&self.on_level(e, l)) <= self.max_texels;
+        let fits = |l: usize| self.passes * texel_bound(&self.on_level(e, l)) <= self.max_texels;
         // A first guess from the area (which quarters per level), then the exact bounds.
         let area = std::f64::consts::PI * e.det().sqrt();
         let mut l = budget_level(area, Some(self.max_texels as u32), top);
@@ -211,9 +247,9 @@ impl Filter for Ewa {
             return self.levels.coarsest(u, v, probe);
         }
         // Level 0 unless the budget says otherwise.
-        let mut m = e.plus_identity();
+        let mut m = self.weights.reconstructed(&e);
         let mut l = 0;
-        let fits = texel_bound(&m) <= self.max_texels;
+        let fits = self.passes * texel_bound(&m) <= self.max_texels;
         if !fits {
             let Some(level) = self.budget(&e) else { return self.levels.coarsest(u, v, probe) };
             l = level;
@@ -222,7 +258,6 @@ impl Filter for Ewa {
         let (u, v) = self.levels.to_level(l, u, v);
         let (uc, vc) = (u - 0.5, v - 0.5);
         let texture = self.levels.level(l);
-        let sums = accumulate(texture, &self.weights, &m, uc, vc, 0, probe);
-        normalize(sums, texture, uc, vc, probe)
+        filtered(texture, &self.weights, &m, uc, vc, 0, probe)
     }
 }

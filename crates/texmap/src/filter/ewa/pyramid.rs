@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::sum::{accumulate, normalize, texel_at};
+use crate::filter::ewa::sum::{filtered, texel_at};
 use crate::filter::ewa::weights::Weights;
 use crate::filter::mip::{fractional_level, top_d2, Periods};
 use crate::filter::{Filter, Pixel};
@@ -54,6 +54,25 @@ impl EwaMipOptions {
     pub fn validate(&self) -> Result<()> {
         check_max_anisotropy(self.max_anisotropy)?;
         self.kernel.validate()?;
+        Ok(())
+    }
+
+    /// [`EwaMipOptions::validate`], and `max_anisotropy · s` within [`EwaMip::MAX_ANISOTROPY`]
+    /// for the kernel's support `s` (the longest span's guarantee).
+    fn check(&self, weights: &Weights) -> Result<()> {
+        self.validate()?;
+        let s = weights.support();
+        if f64::from(self.max_anisotropy) * s > f64::from(EwaMip::MAX_ANISOTROPY) {
+            return Err(Error::invalid(
+                "max_anisotropy",
+                format!(
+                    "{} times kernel {}'s support of {s:.2} texels exceeds {}",
+                    self.max_anisotropy,
+                    self.kernel,
+                    EwaMip::MAX_ANISOTROPY
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -108,12 +127,23 @@ pub(crate) struct EwaLevels {
     max_anisotropy: f64,
     /// `1/N²`.
     inverse_anisotropy2: f64,
+    /// The least semi-axis at the level read, `s` (1, or a signed kernel's support), and
+    /// `1/s²`.
+    support: f64,
+    inverse_support2: f64,
     /// `4^(top + 1)`: minor axes² from here on are past the coarsest level.
     past_top_d2: f32,
 }
 
 impl EwaLevels {
+    /// The levels for ellipses whose semi-axes at the level read are at least a texel.
     pub(crate) fn new(pyramid: Arc<Pyramid>, max_anisotropy: f64) -> Self {
+        Self::with_support(pyramid, max_anisotropy, 1.0)
+    }
+
+    /// The levels for ellipses whose semi-axes at the level read are at least `support ≥ 1`
+    /// texels: `λ = log2(b/s)`, and the shrink of [`Self::ellipse`] scaled by `s`.
+    pub(crate) fn with_support(pyramid: Arc<Pyramid>, max_anisotropy: f64, support: f64) -> Self {
         let base = pyramid.level(0);
         let (w, h) = (f64::from(base.width()), f64::from(base.height()));
         let periods = Periods::new(pyramid.wrap(), base.width(), base.height());
@@ -135,6 +165,8 @@ impl EwaLevels {
             top,
             max_anisotropy,
             inverse_anisotropy2,
+            support,
+            inverse_support2: 1.0 / (support * support),
             past_top_d2: top_d2(top + 1),
         }
     }
@@ -168,8 +200,9 @@ impl EwaLevels {
 
     /// Clamp the ellipse and choose the levels (Greene; pbrt-v4):
     /// 1. widen the minor semi-axis `b` to at least `major / max_anisotropy`;
-    /// 2. `λ = log2 b`, the level where the minor axis is one texel (the fraction within 1e-5);
-    ///    `λ ≤ 0` is magnification (level 0 alone, the `+1` reconstructs);
+    /// 2. `λ = log2(b/s)`, the level where the minor axis is `s` texels (one, but for a signed
+    ///    kernel's support; the fraction within 1e-5); `λ ≤ 0` is magnification (level 0 alone,
+    ///    the reconstruction term reconstructs);
     /// 3. levels `⌊λ⌋` and `⌊λ⌋ + 1` blended by `frac(λ)`; a level past the coarsest one is the
     ///    coarsest level's texel.
     #[inline(always)]
@@ -201,27 +234,37 @@ impl EwaLevels {
         };
         // Choose the level from the minor axis: λ = ½ log2 b², its integer part exact from the
         // exponent bits, the fraction from trilinear's polynomial log2 (within 1e-5).
-        let (level, coarse) = fractional_level(minor2 as f32, self.top + 1, self.past_top_d2);
+        let d2 = minor2 * self.inverse_support2;
+        let (level, coarse) = fractional_level(d2 as f32, self.top + 1, self.past_top_d2);
         if level > self.top {
             return Plan::Coarsest { u, v };
         }
         Plan::Levels(LevelPair { u, v, ellipse, level, coarse: f64::from(coarse) })
     }
 
-    /// The level-0 ellipse `e` in level `l`'s texels, with the `+1` reconstruction term.
+    /// The level-0 ellipse `e` in level `l`'s texels, before the reconstruction term.
     ///
     /// On levels with a side that stopped halving ([`Self::overgrown`]) the scaled ellipse can
     /// outgrow `2^-l` of its level-0 size; there it is shrunk uniformly to semi-axes of at most
-    /// `(2N, 2)` texels as the fine level of a pair and `(N, 1)` as the coarse one, the sizes
+    /// `(2N, 2)·s` texels as the fine level of a pair and `(N, 1)·s` as the coarse one, the sizes
     /// `λ` gives everywhere else, so [`EwaMip::max_texel_reads`] holds for every texture. (It
     /// then spans more than the whole level along that axis; the shrink narrows it, and can
     /// make `λ` crossing an integer visible on such textures.)
     #[inline(always)]
-    pub(crate) fn ellipse(&self, e: &Ellipse, l: usize, role: Role) -> Ellipse {
+    pub(crate) fn scaled(&self, e: &Ellipse, l: usize, role: Role) -> Ellipse {
         let (su, sv) = self.scales[l];
         let scaled = e.scaled(su, sv);
-        let scaled = if self.overgrown[l] { self.shrink(&scaled, role) } else { scaled };
-        scaled.plus_identity()
+        if self.overgrown[l] {
+            self.shrink(&scaled, role)
+        } else {
+            scaled
+        }
+    }
+
+    /// [`Self::scaled`] with Heckbert's `+1` (for a support of 1 texel).
+    #[inline(always)]
+    pub(crate) fn ellipse(&self, e: &Ellipse, l: usize, role: Role) -> Ellipse {
+        self.scaled(e, l, role).plus_identity()
     }
 
     #[cold]
@@ -231,6 +274,7 @@ impl EwaLevels {
             Role::Fine => (2.0 * self.max_anisotropy, 2.0),
             Role::Coarse => (self.max_anisotropy, 1.0),
         };
+        let (major, minor) = (major * self.support, minor * self.support);
         let k = (major / axes.major).min(minor / axes.minor).min(1.0);
         if k.is_nan() {
             return *e;
@@ -285,6 +329,15 @@ impl EwaLevels {
 /// keep their precision. A non-finite centre gives the border colour; a non-finite Jacobian the
 /// coarsest texel.
 ///
+/// Kernels with negative lobes (Catmull-Rom, Mitchell, Lanczos with `a > 1`) read ellipses at
+/// least `s = R/r₀` texels wide (the kernel's radius over its first zero: 2 for Catmull-Rom):
+/// the level comes from `b/s` and the reconstruction term is `+s² I`, so the positive core
+/// covers whole texels; a level whose weights still cancel below `τ = ρ/2` of their magnitude
+/// is replaced by the default Gaussian's sum over the same ellipse. Every output is then within
+/// [`EwaMip::overshoot_bound`] of the texels' range (the derivation is on the weights,
+/// `filter/ewa/weights.rs`), at about `s²` times the reads ([`EwaMip::texel_read_bound`];
+/// figure 5 at 256×192: 127 reads a lookup on average for Catmull-Rom, 51 for the Gaussian).
+///
 /// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
 /// coarse level half that; reads are bounded by [`EwaMip::max_texel_reads`] (436 for the default
 /// `N = 16`; the bounding-box path reads at most that bound's share for its level), about
@@ -332,11 +385,14 @@ impl EwaMip {
     /// Invalid options ([`EwaMipOptions::validate`]).
     pub fn from_pyramid(pyramid: Arc<Pyramid>, options: &EwaMipOptions) -> Result<Self> {
         options.validate()?;
+        let weights = Weights::new(options.kernel);
+        options.check(&weights)?;
         let n = f64::from(options.max_anisotropy);
+        let s = weights.support();
         Ok(Self {
-            levels: EwaLevels::new(pyramid, n),
-            weights: Weights::new(options.kernel),
-            small_reads: [level_reads(2.0 * n, 2.0).floor() as i32, level_reads(n, 1.0).floor() as i32],
+            levels: EwaLevels::with_support(pyramid, n, s),
+            small_reads: [level_reads(2.0 * n, 2.0, s).floor() as i32, level_reads(n, 1.0, s).floor() as i32],
+            weights,
             options: *options,
         })
     }
@@ -369,34 +425,56 @@ impl EwaMip {
     /// alone, is within the coarse term). The `+2` covers rounding at the spans' ends.
     /// `N = 16` gives 436, `N = 8` 221, `N = 1` 40.
     pub fn max_texel_reads(max_anisotropy: f32) -> u32 {
-        let n = f64::from(max_anisotropy.clamp(1.0, EwaMip::MAX_ANISOTROPY));
-        (level_reads(2.0 * n, 2.0) + level_reads(n, 1.0)).floor() as u32 + 2
+        Self::read_bound(max_anisotropy, 1.0)
     }
 
-    /// The most texels one lookup of this filter reads: [`EwaMip::max_texel_reads`], plus 8
-    /// for kernels with negative lobes (the bilinear fallback of a level whose weights cancel).
+    /// [`EwaMip::max_texel_reads`] for ellipses whose semi-axes at the level read are at
+    /// least `s` texels (all of them scaled by `s`): `⌊R_s(2N, 2) + R_s(N, 1)⌋ + 2` ([`level_reads`]).
+    fn read_bound(max_anisotropy: f32, s: f64) -> u32 {
+        let n = f64::from(max_anisotropy.clamp(1.0, EwaMip::MAX_ANISOTROPY));
+        (level_reads(2.0 * n, 2.0, s) + level_reads(n, 1.0, s)).floor() as u32 + 2
+    }
+
+    /// The most texels one lookup of this filter reads: [`EwaMip::max_texel_reads`] for a
+    /// non-negative kernel; for one with negative lobes twice the same bound with the
+    /// ellipses at least `s` texels wide (`s` the kernel's radius over its first zero, the
+    /// second pass the fallback of a level whose weights cancel): 2 922 for Catmull-Rom and
+    /// `N = 16`.
     pub fn texel_read_bound(&self) -> u32 {
-        let fallback = if self.options.kernel.is_nonnegative() { 0 } else { 8 };
-        Self::max_texel_reads(self.options.max_anisotropy) + fallback
+        match self.weights.lobes() {
+            None => Self::max_texel_reads(self.options.max_anisotropy),
+            Some(lobes) => 2 * Self::read_bound(self.options.max_anisotropy, lobes.support),
+        }
+    }
+
+    /// The bound `K` on the overshoot: every output channel lies within `[lo − K(hi − lo),
+    /// hi + K(hi − lo)]` for pyramid texels (and border colour) read in `[lo, hi]` (the box
+    /// pyramid's levels lie within level 0's range), up to f32 rounding.
+    ///
+    /// As [`Ewa::overshoot_bound`](crate::filter::Ewa::overshoot_bound): 0 for non-negative
+    /// kernels, `1/ρ − ½` for signed ones (1.5 for Catmull-Rom); the two levels' blend is
+    /// convex, so it keeps the bound.
+    pub fn overshoot_bound(&self) -> f64 {
+        self.weights.overshoot()
     }
 
     /// EWA on level `l` of the pair `p`.
     #[inline(always)]
     fn level<P: Probe>(&self, p: &LevelPair, l: usize, role: Role, probe: &mut P) -> Rgba {
-        let m = self.levels.ellipse(&p.ellipse, l, role);
+        let m = self.weights.reconstructed(&self.levels.scaled(&p.ellipse, l, role));
         let (u, v) = self.levels.to_level(l, p.u, p.v);
         let texture = self.levels.level(l);
         let (uc, vc) = (u - 0.5, v - 0.5);
-        let sums = accumulate(texture, &self.weights, &m, uc, vc, self.small_reads[role as usize], probe);
-        normalize(sums, texture, uc, vc, probe)
+        filtered(texture, &self.weights, &m, uc, vc, self.small_reads[role as usize], probe)
     }
 }
 
-/// `R(A, B)` of [`EwaMip::max_texel_reads`]: the read bound of one level whose ellipse has
-/// semi-axes at most `A ≥ B` before the `+1`.
-fn level_reads(a: f64, b: f64) -> f64 {
-    std::f64::consts::PI * ((a * a + 1.0) * (b * b + 1.0)).sqrt()
-        + 2.0 * (2.0 * (a * a + b * b + 2.0)).sqrt()
+/// `R(A, B)` of [`EwaMip::max_texel_reads`] scaled by the support `s` (1 there): the read
+/// bound of one level whose ellipse has semi-axes at most `(A s, B s)`, `A ≥ B`, before the
+/// reconstruction term `s² I`, so `π s² √((A²+1)(B²+1)) + 2 s √(2(A²+B²+2)) + 1`.
+fn level_reads(a: f64, b: f64, s: f64) -> f64 {
+    std::f64::consts::PI * (s * s) * ((a * a + 1.0) * (b * b + 1.0)).sqrt()
+        + 2.0 * s * (2.0 * (a * a + b * b + 2.0)).sqrt()
         + 1.0
 }
 

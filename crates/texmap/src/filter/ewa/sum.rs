@@ -48,8 +48,9 @@ fn floor_i32(x: f64) -> i32 {
     r - i32::from(f64::from(r) > x)
 }
 
-/// An upper bound on the texels [`accumulate`] reads for the ellipse `m` (the `+1` already
-/// added), from its own geometry: `π a b + 2 hu + 2 hv + 1`.
+/// An upper bound on the texels one walk of [`filtered`] reads for the ellipse `m` (the
+/// reconstruction term already added; a signed kernel's fallback walks twice), from its own
+/// geometry: `π a b + 2 hu + 2 hv + 1`.
 ///
 /// Why: row `j` reads the integers in its chord, at most `chord_j + 1`; there are at most
 /// `2 hv + 1` rows (`hv = √m11`, the half-height); and for the unimodal chord length, the sum
@@ -70,17 +71,18 @@ const SMALL_M: f64 = 7.5 * 7.5;
 /// rounding helpers exact.
 const MAX_HALF_WIDTH: f64 = (1u64 << 28) as f64;
 
-/// One level's weighted sum `Σ w·T` and weight sum `Σ w`.
-pub(crate) enum Sums {
+/// One level's weighted sum `Σ w·T`, weight sum `Σ w` and, for kernels with negative lobes
+/// ([`Profile::SIGNED`]; 0 otherwise), magnitude `Σ |w|`.
+enum Sums {
     /// From the whole-box path: f32 (at most 256 terms).
-    Box(Vec4, f32),
+    Box(Vec4, f32, f32),
     /// From the line path: f64 totals of f32 segment sums.
-    Lines(DVec4, f64),
+    Lines(DVec4, f64, f64),
 }
 
-/// The EWA sums over `texture` for an ellipse `m` (level texels², the `+1` already added, so
-/// `det m ≥ 1`) centred at `(uc, vc)` in texel-centre coordinates (texel `i`'s centre is at
-/// `uc = i`), weighted by `weights`.
+/// The EWA value over `texture` for an ellipse `m` (level texels², the reconstruction term
+/// `+s² I` already added, `s ≥ 1` [`Weights::support`], so `det m ≥ 1`) centred at `(uc, vc)`
+/// in texel-centre coordinates (texel `i`'s centre is at `uc = i`), weighted by `weights`.
 ///
 /// Two walks, the same weights `W(Q)` of the same texels up to f32 rounding:
 /// - **whole box**, for polynomial weights ([`Profile::BOX`]) when `m00, m11 ≤ 7.5²` and the
@@ -102,8 +104,14 @@ pub(crate) enum Sums {
 /// texel by texel through [`Texture::fetch`] otherwise, and its weights are made four at a time
 /// ([`Profile::at`]) and used from registers. Wrap modes apply; one multiply is counted per
 /// texel. An ellipse past [`MAX_HALF_WIDTH`] (or NaN) reads nothing and sums to 0.
+///
+/// Then `Σ w·T / Σ w` ([`normalize`]). For kernels with negative lobes
+/// ([`Weights::lobes`]) the sums also track `Σ|w|`, and a sum with `Σw < τ Σ|w|` is replaced by
+/// the same walk with the default Gaussian's weights ([`Weights::fallback`]): a convex
+/// combination, at most as many reads again (the bound's derivation is on
+/// [`crate::filter::ewa::weights::Lobes`]).
 #[inline(always)]
-pub(crate) fn accumulate<P: Probe>(
+pub(crate) fn filtered<P: Probe>(
     texture: &Texture,
     weights: &Weights,
     m: &Ellipse,
@@ -111,22 +119,29 @@ pub(crate) fn accumulate<P: Probe>(
     vc: f64,
     max_box_reads: i32,
     probe: &mut P,
-) -> Sums {
+) -> Rgba {
     struct Job<'a, 'p, P> {
         lookup: Lookup<'a>,
+        weights: &'a Weights,
         probe: &'p mut P,
     }
     impl<P: Probe> WithProfile for Job<'_, '_, P> {
-        type Output = Sums;
+        type Output = Rgba;
         #[inline(always)]
-        fn run<W: Profile>(self, weights: &W) -> Sums {
-            accumulate_with(&self.lookup, weights, self.probe)
+        fn run<W: Profile>(self, profile: &W) -> Rgba {
+            let sums = accumulate_with(&self.lookup, profile, self.probe);
+            if W::SIGNED {
+                normalize_signed(sums, &self.lookup, self.weights, self.probe)
+            } else {
+                normalize(sums, &self.lookup, self.probe)
+            }
         }
     }
-    weights.with(Job { lookup: Lookup { texture, m, uc, vc, max_box_reads }, probe })
+    let lookup = Lookup { texture, m, uc, vc, max_box_reads };
+    weights.with(Job { lookup, weights, probe })
 }
 
-/// The arguments of [`accumulate`] but the weights and the probe.
+/// The arguments of [`filtered`] but the weights and the probe.
 struct Lookup<'a> {
     texture: &'a Texture,
     m: &'a Ellipse,
@@ -135,13 +150,13 @@ struct Lookup<'a> {
     max_box_reads: i32,
 }
 
-/// [`accumulate`] for one weight representation.
+/// [`filtered`] for one weight representation.
 #[inline(always)]
 fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe: &mut P) -> Sums {
     let &Lookup { texture, m, uc, vc, max_box_reads } = lookup;
     let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
     if !(hu < MAX_HALF_WIDTH && hv < MAX_HALF_WIDTH) {
-        return Sums::Lines(DVec4::ZERO, 0.0);
+        return Sums::Lines(DVec4::ZERO, 0.0, 0.0);
     }
     let uc = uc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
     let vc = vc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
@@ -155,21 +170,21 @@ fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe
         let (nx, ny) = ((x1 - x0 + 1).max(0), (y1 - y0 + 1).max(0));
         if nx * ny <= max_box_reads {
             let bounds = (x0, x1, y0, y1);
-            let (sum, weight) = match window {
+            let (sum, weight, magnitude) = match window {
                 Some(w) => whole_box(WindowRows(w), weights, m, uc, vc, bounds, probe),
                 None => whole_box(Rows(texture), weights, m, uc, vc, bounds, probe),
             };
             probe.multiplies((nx * ny) as u32);
-            return Sums::Box(sum, weight);
+            return Sums::Box(sum, weight, magnitude);
         }
     }
-    let (sum, weight) = match (m.m00 >= m.m11, window) {
+    let (sum, weight, magnitude) = match (m.m00 >= m.m11, window) {
         (true, Some(w)) => lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, WindowRows(w)),
         (false, Some(w)) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, WindowColumns(w)),
         (true, None) => lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, Rows(texture)),
         (false, None) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, Columns(texture)),
     };
-    Sums::Lines(sum, weight)
+    Sums::Lines(sum, weight, magnitude)
 }
 
 /// A line of texels: `len` texels, texel `k` read by `at`.
@@ -240,10 +255,14 @@ struct Span {
     y: i32,
 }
 
+/// The sums of one run of texels: `Σ w·T`, and `Σ w` and `Σ |w|` in four lanes (the last 0
+/// unless [`Profile::SIGNED`]).
+type RunSums = (Vec4, Vec4, Vec4);
+
 /// How [`lines`] and [`whole_box`] read a [`Span`]: a slice when the line lies inside the
 /// level, texel by texel otherwise; the weighted sums of `run` over it.
 trait Lines {
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4);
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums;
 }
 
 /// Lines are rows: `x = i`, `y = j`.
@@ -251,7 +270,7 @@ struct Rows<'a>(&'a Texture);
 
 impl Lines for Rows<'_> {
     #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
         match self.0.row_slice(span.x0, span.x1, span.y, probe) {
             Some(line) => run.over(&line, probe),
             None => run.over(&fetched(self.0, span, true), probe),
@@ -264,7 +283,7 @@ struct Columns<'a>(&'a Texture);
 
 impl Lines for Columns<'_> {
     #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
         match self.0.column_slice(span.y, span.x0, span.x1, probe) {
             Some(line) => run.over(&line, probe),
             None => run.over(&fetched(self.0, span, false), probe),
@@ -277,7 +296,7 @@ struct WindowRows<'a>(Window<'a>);
 
 impl Lines for WindowRows<'_> {
     #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
         run.over(&self.0.row(span.x0, span.x1, span.y, probe), probe)
     }
 }
@@ -287,7 +306,7 @@ struct WindowColumns<'a>(Window<'a>);
 
 impl Lines for WindowColumns<'_> {
     #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> (Vec4, Vec4) {
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
         run.over(&self.0.column(span.y, span.x0, span.x1, probe), probe)
     }
 }
@@ -312,18 +331,22 @@ struct Run<'w, W> {
 const LANES: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
 
 impl<W: Profile> Run<'_, W> {
-    /// `(Σ w·T, Σ w)` over `line` (its weight sum in four lanes): the weights four at a time,
-    /// each texel scaled by its lane, two accumulators.
+    /// `(Σ w·T, Σ w, Σ |w|)` over `line` (the weight sums in four lanes, the magnitude only
+    /// for [`Profile::SIGNED`]): the weights four at a time, each texel scaled by its lane, two
+    /// accumulators.
     #[inline(always)]
-    fn over<L: Line, P: Probe>(self, line: &L, probe: &mut P) -> (Vec4, Vec4) {
+    fn over<L: Line, P: Probe>(self, line: &L, probe: &mut P) -> RunSums {
         let n = line.len();
         let mut t = LANES + self.t0;
         let (mut s0, mut s1) = (Vec4::ZERO, Vec4::ZERO);
-        let mut weight = Vec4::ZERO;
+        let (mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO);
         let mut k = 0;
         while k + 4 <= n {
             let w = self.weights.at(self.a2 * (t * t) + self.k2);
             weight += w;
+            if W::SIGNED {
+                magnitude += w.abs();
+            }
             s0 += line.at(k, probe) * Vec4::splat(w.x) + line.at(k + 2, probe) * Vec4::splat(w.z);
             s1 += line.at(k + 1, probe) * Vec4::splat(w.y) + line.at(k + 3, probe) * Vec4::splat(w.w);
             k += 4;
@@ -335,6 +358,9 @@ impl<W: Profile> Run<'_, W> {
             let w = self.weights.at(self.a2 * (t * t) + self.k2);
             let w = Vec4::select(LANES.cmplt(Vec4::splat(rest as f32)), w, Vec4::ZERO);
             weight += w;
+            if W::SIGNED {
+                magnitude += w.abs();
+            }
             s0 += line.at(k, probe) * Vec4::splat(w.x);
             if rest > 1 {
                 s1 += line.at(k + 1, probe) * Vec4::splat(w.y);
@@ -343,14 +369,15 @@ impl<W: Profile> Run<'_, W> {
                 s0 += line.at(k + 2, probe) * Vec4::splat(w.z);
             }
         }
-        (s0 + s1, weight)
+        (s0 + s1, weight, magnitude)
     }
 }
 
-/// The whole-box walk of [`accumulate`] over `x0..=x1 × y0..=y1`, read as `rows`:
+/// The whole-box walk of [`filtered`] over `x0..=x1 × y0..=y1`, read as `rows`:
 /// `Q = a t² + V²/m11` with `t = U − m01·V/m11`, in f32 from f64 offsets of at most 8.5 texels
 /// (so `t` is within about 1e-6 texel and `Q` within about 2e-6 of exact), weight 0 where
-/// `Q ≥ 1`; the sums in f32 (at most 256 terms).
+/// `Q ≥ 1`; the sums (and the magnitude `Σ|w|`, 0 unless [`Profile::SIGNED`]) in f32 (at most
+/// 256 terms).
 #[inline(always)]
 fn whole_box<P: Probe, W: Profile, L: Lines>(
     rows: L,
@@ -360,7 +387,7 @@ fn whole_box<P: Probe, W: Profile, L: Lines>(
     vc: f64,
     (x0, x1, y0, y1): (i32, i32, i32, i32),
     probe: &mut P,
-) -> (Vec4, f32) {
+) -> (Vec4, f32, f32) {
     // One division: r = 1/(m11 det), so 1/m11 = det·r and a = m11/det = m11²·r. A degenerate
     // ellipse gives NaN weights, which are 0: the caller's fallback.
     let det = m.det();
@@ -372,23 +399,26 @@ fn whole_box<P: Probe, W: Profile, L: Lines>(
     let dx0 = (f64::from(x0) - uc) as f32;
     let mut dy = (f64::from(y0) - vc) as f32;
     let mut sum = Vec4::ZERO;
-    let mut weight = Vec4::ZERO;
+    let (mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO);
     // Exclusive range (|y1| < 2^30).
     for y in y0..y1 + 1 {
         // s = 2Q − 1 = 2a t² + (2V²/m11 − 1).
         let k2 = Vec4::splat(inv_myy2 * dy * dy - 1.0);
         let t0 = dx0 - slope * dy;
         dy += 1.0;
-        let (s, w) = rows.sum(Span { x0, x1, y }, probe, Run { weights, a2, k2, t0 });
+        let (s, w, a) = rows.sum(Span { x0, x1, y }, probe, Run { weights, a2, k2, t0 });
         sum += s;
         weight += w;
+        if W::SIGNED {
+            magnitude += a;
+        }
     }
-    (sum, weight.element_sum())
+    (sum, weight.element_sum(), magnitude.element_sum())
 }
 
-/// The line walk of [`accumulate`]: lines along the first coordinate `x` (centre `xc`)
+/// The line walk of [`filtered`]: lines along the first coordinate `x` (centre `xc`)
 /// stacked along the second, `y` (centre `yc`), for the ellipse `[[mxx, mxy], [mxy, myy]]` in
-/// `(x, y)`.
+/// `(x, y)`. Returns `(Σ w·T, Σ w, Σ |w|)`, the last 0 unless [`Profile::SIGNED`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn lines<P: Probe, W: Profile, L: Lines>(
@@ -400,7 +430,7 @@ fn lines<P: Probe, W: Profile, L: Lines>(
     weights: &W,
     probe: &mut P,
     lines: L,
-) -> (DVec4, f64) {
+) -> (DVec4, f64, f64) {
     let det = (mxx * myy - mxy * mxy).max(0.0);
     let inv_myy = 1.0 / myy;
     let slope = mxy * inv_myy;
@@ -410,7 +440,7 @@ fn lines<P: Probe, W: Profile, L: Lines>(
     let hy = myy.sqrt();
     let (y0, y1) = (first_inside(yc - hy), last_inside(yc + hy));
     let mut total = DVec4::ZERO;
-    let mut total_weight = 0f64;
+    let (mut total_weight, mut total_magnitude) = (0f64, 0f64);
     let mut dy = f64::from(y0) - yc;
     // Exclusive ranges (|y1| < 2^30): `RangeInclusive` iterates with an extra check.
     for y in y0..y1 + 1 {
@@ -432,30 +462,65 @@ fn lines<P: Probe, W: Profile, L: Lines>(
             let n = end - start + 1;
             probe.multiplies(n as u32);
             let run = Run { weights, a2, k2, t0: t0 + (start - x0) as f32 };
-            let (s, w) = lines.sum(Span { x0: start, x1: end, y }, probe, run);
+            let (s, w, a) = lines.sum(Span { x0: start, x1: end, y }, probe, run);
             total += s.as_dvec4();
             total_weight += f64::from(w.element_sum());
+            if W::SIGNED {
+                total_magnitude += f64::from(a.element_sum());
+            }
             start = end + 1;
         }
     }
-    (total, total_weight)
+    (total, total_weight, total_magnitude)
 }
 
-/// `Σ w·T / Σ w` for [`accumulate`]'s sums, or, when the weights cancel to `Σ w ≤ 0`
-/// (negative-lobed kernels on tiny ellipses, or nothing read), the bilinear value at the
-/// centre: 4 more reads, always a convex combination.
+/// `Σ w·T / Σ w` for a non-negative kernel's sums, or, when nothing was weighted (`Σ w ≤ 0`:
+/// nothing read, a degenerate ellipse), the bilinear value at the centre: 4 more reads, a
+/// convex combination.
 #[inline(always)]
-pub(crate) fn normalize<P: Probe>(sums: Sums, texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
+fn normalize<P: Probe>(sums: Sums, lookup: &Lookup<'_>, probe: &mut P) -> Rgba {
     match sums {
-        Sums::Box(sum, weight) if weight > 0.0 => {
+        Sums::Box(sum, weight, _) if weight > 0.0 => {
             probe.multiplies(1);
             sum * weight.recip()
         }
-        Sums::Lines(sum, weight) if weight > 0.0 => {
+        Sums::Lines(sum, weight, _) if weight > 0.0 => {
             probe.multiplies(1);
             (sum * weight.recip()).as_vec4()
         }
-        _ => bilinear_at(texture, uc, vc, probe),
+        _ => bilinear_at(lookup.texture, lookup.uc, lookup.vc, probe),
+    }
+}
+
+/// `Σ w·T / Σ w` for a signed kernel's sums when `Σ w ≥ τ Σ|w|` (so the overshoot is at most
+/// `K`, [`crate::filter::ewa::weights::Lobes`]), else the default Gaussian's EWA over the same
+/// ellipse (convex).
+#[inline(always)]
+fn normalize_signed<P: Probe>(sums: Sums, lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) -> Rgba {
+    let threshold = weights.lobes().map_or(0.0, |l| l.threshold);
+    match sums {
+        Sums::Box(sum, weight, magnitude) if weight > 0.0 && weight >= threshold as f32 * magnitude => {
+            probe.multiplies(1);
+            sum * weight.recip()
+        }
+        Sums::Lines(sum, weight, magnitude) if weight > 0.0 && weight >= threshold * magnitude => {
+            probe.multiplies(1);
+            (sum * weight.recip()).as_vec4()
+        }
+        _ => cancelled(lookup, weights, probe),
+    }
+}
+
+/// The fallback of [`normalize_signed`]: the same walk with [`Weights::fallback`].
+#[cold]
+#[inline(never)]
+fn cancelled<P: Probe>(lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) -> Rgba {
+    match weights.fallback() {
+        Some(gaussian) => {
+            let &Lookup { texture, m, uc, vc, max_box_reads } = lookup;
+            filtered(texture, gaussian, m, uc, vc, max_box_reads, probe)
+        }
+        None => bilinear_at(lookup.texture, lookup.uc, lookup.vc, probe),
     }
 }
 
@@ -485,6 +550,72 @@ pub(crate) fn texel_index(x: f64) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kernel::Kernel;
+    use crate::texture::WrapMode;
+    use crate::Image;
+
+    /// The robust normalisation on its own, without the widened support: Catmull-Rom over the
+    /// unit disc (the `+1` ellipse of a magnified footprint, where its core is half a texel
+    /// wide) at a grid of centres on a noise texture. Where the directly computed f64 sums have
+    /// `Σw ≥ τ Σ|w|` (with a margin of 0.01 for the f32 weights, within 4e-5 of the kernel) the
+    /// output is `Σ w·T/Σw` within `1e-4·Σ|w|/Σw`; where `Σw < τ Σ|w|` (less the margin) it is the Gaussian's
+    /// `Σ w·T/Σw` within 1e-5 (its polynomial's 2e-6 accuracy). Both cases occur, and every
+    /// output is within the stated bound `K` of the texels' range `[0, 1)`.
+    #[test]
+    fn cancelled_sums_fall_back_to_the_gaussian_and_stay_bounded() {
+        let mut state = 7u64;
+        let mut next = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let image = Image::from_fn(16, 16, |_, _| Vec4::new(next(), next(), next(), 1.0)).unwrap();
+        let texture = Texture::new(image.clone(), WrapMode::default());
+        let kernel = Kernel::CatmullRom;
+        let weights = Weights::new(kernel);
+        let lobes = *weights.lobes().expect("catmull-rom has negative lobes");
+        let disc = Ellipse { m00: 1.0, m01: 0.0, m11: 1.0 };
+        // The f64 sums of `k` over the unit disc at (uc, vc).
+        let direct = |uc: f64, vc: f64, k: &dyn Fn(f64) -> f64| {
+            let (mut sum, mut weight, mut magnitude) = (DVec4::ZERO, 0.0, 0.0);
+            for j in 4..12 {
+                for i in 4..12 {
+                    let q = (f64::from(i) - uc).powi(2) + (f64::from(j) - vc).powi(2);
+                    if q < 1.0 {
+                        let w = k(q);
+                        sum += w * image.get(i as u32, j as u32).as_dvec4();
+                        weight += w;
+                        magnitude += w.abs();
+                    }
+                }
+            }
+            (sum, weight, magnitude)
+        };
+        let (mut divided, mut fell_back) = (0, 0);
+        for a in 0..40 {
+            for b in 0..40 {
+                // Off the grid of rational offsets, so no texel lies on the rim (`Q = 1`), where
+                // the Gaussian's weight jumps from e^−2 to 0.
+                let (uc, vc) = (7.0 + (f64::from(a) + 0.371) / 40.0, 7.0 + (f64::from(b) + 0.613) / 40.0);
+                let out = filtered(&texture, &weights, &disc, uc, vc, 0, &mut crate::probe::NoProbe);
+                let k = lobes.overshoot as f32;
+                assert!(
+                    out.is_finite() && out.min_element() >= -k - 1e-4 && out.max_element() <= 1.0 + k + 1e-4
+                );
+                let (sum, weight, magnitude) = direct(uc, vc, &|q| kernel.eval(q.sqrt() * 2.0));
+                if weight > (lobes.threshold + 0.01) * magnitude {
+                    let err = (out.as_dvec4() - sum / weight).abs().max_element();
+                    assert!(err <= 1e-4 * magnitude / weight, "({uc}, {vc}): {err}");
+                    divided += 1;
+                } else if weight < (lobes.threshold - 0.01) * magnitude {
+                    let (sum, weight, _) = direct(uc, vc, &|q| (-2.0 * q).exp());
+                    let err = (out.as_dvec4() - sum / weight).abs().max_element();
+                    assert!(err <= 1e-5, "({uc}, {vc}): {err} from the gaussian");
+                    fell_back += 1;
+                }
+            }
+        }
+        assert!(divided > 100 && fell_back > 100, "divided {divided}, fell back {fell_back}");
+    }
 
     #[test]
     fn rounding_helpers_bracket_the_span() {

@@ -8,9 +8,13 @@
 //!   Gaussians up to `α ≈ 10`, the box): no table reads, and 10× more accurate than the table;
 //! - otherwise [`KernelTable`]'s 2048-interval table in `Q`, read with linear interpolation
 //!   (its stated accuracy, 2e-5 for the smooth kernels).
+//!
+//! Kernels with negative lobes also carry [`Lobes`]: how far the ellipse is widened so the
+//! kernel's positive core covers whole texels, and when a sum is too cancelled to divide by.
 
 use glam::Vec4;
 
+use crate::filter::ellipse::Ellipse;
 use crate::kernel::{Kernel, KernelTable, TableIndex};
 
 /// Texels per line segment: weights are computed for a segment, then its texels read.
@@ -28,6 +32,100 @@ const POLY_TOLERANCE: f64 = 2e-6;
 pub(crate) struct Weights {
     kernel: Kernel,
     form: Form,
+    /// `Some` for kernels with negative lobes.
+    lobes: Option<Lobes>,
+    /// The default Gaussian, evaluated where a signed kernel's weights cancel ([`Lobes`]).
+    fallback: Option<Box<Weights>>,
+    /// `s²`, the reconstruction term ([`Weights::support`]).
+    support2: f64,
+}
+
+/// What keeps a kernel with negative lobes (Catmull-Rom, Mitchell, Lanczos with `a > 1`)
+/// bounded in EWA.
+///
+/// 1. **Support.** The kernel's radius `R` is mapped onto the ellipse, so its positive core,
+///    out to the first zero `r₀`, is the fraction `r₀/R` of it. On an ellipse only a texel or
+///    two across that core falls between texel centres, and the weights sampled at the texels
+///    can cancel to any small `Σw`. The filters therefore widen the ellipse at the level they
+///    read to semi-axes of at least `s = R/r₀` texels (the reconstruction term becomes
+///    `+s² I` instead of Heckbert's `+I`, and the level is chosen from `b/s`), so the core
+///    spans at least one texel in every direction and the kernel is sampled no coarser than
+///    its own unit: `s = 2` for Catmull-Rom and Lanczos 2, 3 for Lanczos 3, 1.75 for
+///    Mitchell's ⅓/⅓. On a 1:1 warp Catmull-Rom then weights texels by `k(distance)`, the
+///    radial Catmull-Rom interpolant.
+/// 2. **Normalisation.** The sums track `Σ|w|` as well (one add per four texels). The
+///    continuous kernel has `ρ = ∬k / ∬|k| = ∫k r dr / ∫|k| r dr` (0.50 for Catmull-Rom, 0.75
+///    for Mitchell, 0.49 for Lanczos 2, 0.29 for Lanczos 3); a sum with `Σw < τ Σ|w|`, `τ = ρ/2`,
+///    is not divided by but replaced by the default Gaussian's EWA over the same ellipse, a
+///    convex combination. With the widened support the sampled ratio stays above about `0.85ρ`
+///    (measured over random ellipses and centres), so the fallback is for the pathological.
+///
+/// **Bound.** Let `P` and `N` be the sums of the positive and of the negated negative weights,
+/// so `Σw = P − N` and `Σ|w| = P + N`. For texels in `[lo, hi]` (per channel),
+/// `out − hi = Σ w (T − hi)/Σw`: positive weights contribute at most 0 and negative ones at
+/// most `|w| (hi − lo)/Σw`, so `out ≤ hi + (N/Σw)(hi − lo)`, and likewise `out ≥ lo −
+/// (N/Σw)(hi − lo)`. `N/Σw = (Σ|w|/Σw − 1)/2 ≤ (1/τ − 1)/2`, hence every divided value — and
+/// the convex fallback, and the convex blend of two levels — lies within the texels' range
+/// widened on each side by `K = (1/τ − 1)/2 = 1/ρ − ½` times its width ([`Lobes::overshoot`]:
+/// 1.5 for Catmull-Rom, 0.83 for Mitchell, 1.55 for Lanczos 2, 3.0 for Lanczos 3), up to f32
+/// rounding.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lobes {
+    /// `s = R/r₀`: the least semi-axis, in texels of the level read.
+    pub support: f64,
+    /// `τ = ρ/2`: a sum is divided only when `Σw ≥ τ Σ|w|`.
+    pub threshold: f64,
+    /// `K = (1/τ − 1)/2`: the bound on the overshoot, in units of the texels' range.
+    pub overshoot: f64,
+}
+
+impl Lobes {
+    /// The lobes of `kernel`, `None` when it is non-negative.
+    fn new(kernel: Kernel) -> Option<Self> {
+        if kernel.is_nonnegative() {
+            return None;
+        }
+        let radius = kernel.radius();
+        let threshold = 0.5 * lobe_ratio(kernel);
+        Some(Self {
+            support: radius / first_zero(kernel),
+            threshold,
+            overshoot: 0.5 * (1.0 / threshold - 1.0),
+        })
+    }
+}
+
+/// `ρ = ∫k r dr / ∫|k| r dr` over `[0, R)`: the radial kernel's `∬k / ∬|k|`, by a midpoint sum
+/// of 2^14 pieces (about 1e-7 of error for the kernels' breakpoints; a threshold needs far
+/// less).
+fn lobe_ratio(kernel: Kernel) -> f64 {
+    const PIECES: u32 = 1 << 14;
+    let h = kernel.radius() / f64::from(PIECES);
+    let (signed, magnitude) = (0..PIECES).fold((0.0, 0.0), |(s, m), i| {
+        let r = (f64::from(i) + 0.5) * h;
+        let w = kernel.eval(r) * r;
+        (s + w, m + w.abs())
+    });
+    signed / magnitude
+}
+
+/// The kernel's first zero `r₀` (`k > 0` on `[0, r₀)`), for a kernel that goes negative: the
+/// first point of a 4096-point grid of `[0, R]` where `k ≤ 0`, refined by bisection to f64
+/// precision. `k(0) > 0` for every kernel.
+fn first_zero(kernel: Kernel) -> f64 {
+    let radius = kernel.radius();
+    let grid = |k: u32| radius * f64::from(k) / 4096.0;
+    let first = (1..=4096).find(|&k| kernel.eval(grid(k)) <= 0.0).unwrap_or(4096);
+    let (mut lo, mut hi) = (grid(first - 1), grid(first));
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if kernel.eval(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 #[derive(Clone)]
@@ -43,21 +141,10 @@ enum Form {
     Table(KernelTable),
 }
 
-impl std::fmt::Debug for Weights {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let form = match &self.form {
-            Form::Poly(p) => format!("polynomial of degree {}", p.even.len() + p.odd.len() - 1),
-            Form::Short(_) => "polynomial of degree at most 7".to_string(),
-            Form::Table(_) => format!("table of {} intervals", KernelTable::ENTRIES),
-        };
-        f.debug_struct("Weights").field("kernel", &self.kernel).field("form", &form).finish()
-    }
-}
-
-impl Weights {
-    /// The weights of `kernel` (its support `[0, radius)` mapped onto `Q ∈ [0, 1)`).
-    pub(crate) fn new(kernel: Kernel) -> Self {
-        let form = match fit(kernel) {
+impl Form {
+    /// The cheapest representation of `kernel` within its stated accuracy.
+    fn of(kernel: Kernel) -> Self {
+        match fit(kernel) {
             Some(c) if c.len() <= 8 => {
                 let mut padded = [0f32; 8];
                 padded[..c.len()].copy_from_slice(&c);
@@ -71,8 +158,63 @@ impl Weights {
                 odd: c.iter().skip(1).step_by(2).copied().collect(),
             }),
             None => Form::Table(KernelTable::new(kernel, TableIndex::RadiusSquared)),
+        }
+    }
+}
+
+impl std::fmt::Debug for Weights {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let form = match &self.form {
+            Form::Poly(p) => format!("polynomial of degree {}", p.even.len() + p.odd.len() - 1),
+            Form::Short(_) => "polynomial of degree at most 7".to_string(),
+            Form::Table(_) => format!("table of {} intervals", KernelTable::ENTRIES),
         };
-        Self { kernel, form }
+        f.debug_struct("Weights")
+            .field("kernel", &self.kernel)
+            .field("form", &form)
+            .field("lobes", &self.lobes)
+            .finish()
+    }
+}
+
+impl Weights {
+    /// The weights of `kernel` (its support `[0, radius)` mapped onto `Q ∈ [0, 1)`).
+    pub(crate) fn new(kernel: Kernel) -> Self {
+        let lobes = Lobes::new(kernel);
+        let fallback = lobes.map(|_| Box::new(Weights::new(Kernel::default())));
+        let support = lobes.map_or(1.0, |l| l.support);
+        Self { kernel, form: Form::of(kernel), lobes, fallback, support2: support * support }
+    }
+
+    /// `e` (level texels²) plus the reconstruction term `s² I`: Heckbert's `+I` (a one-texel
+    /// Gaussian, so magnified and edge-on footprints still cover texel centres) for
+    /// non-negative kernels, `s = R/r₀` for signed ones ([`Lobes`]).
+    #[inline(always)]
+    pub(crate) fn reconstructed(&self, e: &Ellipse) -> Ellipse {
+        Ellipse { m00: e.m00 + self.support2, m01: e.m01, m11: e.m11 + self.support2 }
+    }
+
+    /// The weights a signed kernel falls back to where its sum cancels: the default
+    /// Gaussian's (non-negative, so `None` from them).
+    pub(crate) fn fallback(&self) -> Option<&Weights> {
+        self.fallback.as_deref()
+    }
+
+    /// The negative lobes' handling, `None` for a non-negative kernel.
+    pub(crate) fn lobes(&self) -> Option<&Lobes> {
+        self.lobes.as_ref()
+    }
+
+    /// The least semi-axis of an ellipse at the level read, in texels: [`Lobes::support`], 1
+    /// (Heckbert's `+1`) for non-negative kernels.
+    pub(crate) fn support(&self) -> f64 {
+        self.lobes.map_or(1.0, |l| l.support)
+    }
+
+    /// The bound on the overshoot past the texels' range, in units of its width:
+    /// [`Lobes::overshoot`], 0 for non-negative kernels.
+    pub(crate) fn overshoot(&self) -> f64 {
+        self.lobes.map_or(0.0, |l| l.overshoot)
     }
 
     /// The profile at `Q = r²/R²`, `R` the kernel's radius (not normalized).
@@ -87,13 +229,16 @@ impl Weights {
     }
 
     /// Run `job` with the weights' representation, so the loops over texels are compiled for
-    /// each one.
+    /// each one (and, for kernels with negative lobes, once more with [`Profile::SIGNED`]).
     #[inline(always)]
     pub(crate) fn with<J: WithProfile>(&self, job: J) -> J::Output {
-        match &self.form {
-            Form::Short(short) => job.run(short),
-            Form::Poly(poly) => job.run(poly),
-            Form::Table(table) => job.run(table),
+        match (&self.form, self.lobes.is_some()) {
+            (Form::Short(short), false) => job.run(short),
+            (Form::Poly(poly), false) => job.run(poly),
+            (Form::Table(table), false) => job.run(table),
+            (Form::Short(short), true) => job.run(&Signed(short)),
+            (Form::Poly(poly), true) => job.run(&Signed(poly)),
+            (Form::Table(table), true) => job.run(&Signed(table)),
         }
     }
 
@@ -117,8 +262,25 @@ pub(crate) trait Profile {
     /// bounding box (zeros outside the ellipse included) beats finding each line's span.
     const BOX: bool;
 
+    /// True for a kernel with negative lobes: the sums also track `Σ|w|` ([`Lobes`]).
+    const SIGNED: bool = false;
+
     /// The weights at `s = 2Q − 1` (four lanes), zero where `s ≥ 1` (`Q ≥ 1`) or NaN.
     fn at(&self, s: Vec4) -> Vec4;
+}
+
+/// A representation of a kernel with negative lobes: the same weights, with
+/// [`Profile::SIGNED`] set so that only these loops pay for the extra bookkeeping.
+pub(crate) struct Signed<'a, W>(&'a W);
+
+impl<W: Profile> Profile for Signed<'_, W> {
+    const BOX: bool = W::BOX;
+    const SIGNED: bool = true;
+
+    #[inline(always)]
+    fn at(&self, s: Vec4) -> Vec4 {
+        self.0.at(s)
+    }
 }
 
 /// A job run with one weight representation ([`Weights::with`]).
@@ -262,6 +424,34 @@ mod tests {
         assert!(Weights::new(Kernel::default()).is_polynomial());
         assert!(Weights::new(Kernel::Box).is_polynomial());
         assert!(!Weights::new(Kernel::Triangle).is_polynomial());
+    }
+
+    #[test]
+    fn lobes_have_the_documented_support_threshold_and_bound() {
+        // (kernel, s = R/r₀, ρ = ∬k/∬|k|, K = 1/ρ − ½), to the digits documented on `Lobes`.
+        // Catmull-Rom's ρ is exactly ½ (∫₀¹ k r dr = 0.175, ∫₁² k r dr = −0.0583̅).
+        for (kernel, s, rho, k) in [
+            (Kernel::CatmullRom, 2.0, 0.5, 1.5),
+            (Kernel::MITCHELL, 1.75, 0.75, 0.83),
+            (Kernel::Lanczos { a: 2.0 }, 2.0, 0.49, 1.55),
+            (Kernel::LANCZOS3, 3.0, 0.29, 3.0),
+        ] {
+            let lobes = Weights::new(kernel).lobes().copied().expect("signed");
+            assert!((lobes.support - s).abs() < 0.01, "{kernel}: s = {}", lobes.support);
+            assert!((2.0 * lobes.threshold - rho).abs() < 0.01, "{kernel}: ρ = {}", 2.0 * lobes.threshold);
+            assert!((lobes.overshoot - k).abs() < 0.02, "{kernel}: K = {}", lobes.overshoot);
+            assert!((lobes.overshoot - (1.0 / (2.0 * lobes.threshold) - 0.5)).abs() < 1e-12);
+        }
+        for kernel in
+            [Kernel::default(), Kernel::Box, Kernel::Triangle, Kernel::BSpline, Kernel::Lanczos { a: 1.0 }]
+        {
+            let w = Weights::new(kernel);
+            assert!(w.lobes().is_none() && w.fallback().is_none(), "{kernel}");
+            assert_eq!((w.support(), w.overshoot()), (1.0, 0.0), "{kernel}");
+        }
+        // The fallback is the default Gaussian, itself without lobes.
+        let w = Weights::new(Kernel::LANCZOS3);
+        assert_eq!(w.fallback().map(|f| f.kernel), Some(Kernel::default()));
     }
 
     #[test]
