@@ -32,11 +32,11 @@ pub struct Args {
     /// Comma-separated filters to run (default: all).
     #[arg(long, value_delimiter = ',', value_parser = parse::filter)]
     pub filters: Option<Vec<FilterKind>>,
-    /// Screen size WxH for every scene (default 1024x768, 768x576 for tilted45 and natural;
-    /// 256x192 with --quick).
+    /// Screen size WxH for every scene (default 1024x768 for figure5 and magnify, 768x576 for
+    /// the others; 256x192 with --quick).
     #[arg(long, value_parser = parse::size)]
     pub size: Option<(u32, u32)>,
-    /// The most timed renders per filter (fewer once they take a second); the median is
+    /// The most timed renders per filter (fewer once they take half a second); the median is
     /// reported.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub repeats: u32,

@@ -116,7 +116,7 @@ impl Default for Options {
         Self {
             filters: FilterKind::all().collect(),
             repeats: 3,
-            time_budget_seconds: 1.0,
+            time_budget_seconds: 0.5,
             reference: ReferenceOptions::default(),
             cache: None,
         }

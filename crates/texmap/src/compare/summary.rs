@@ -304,7 +304,7 @@ pub fn markdown(scenes: &[SceneRun], info: &RunInfo) -> String {
          gain fitted per band of 1/32 cycle/px and per 22.5° orientation sector (so anisotropic blur shows).\n\
          - **Cost**: texel reads and multiplies per destination pixel with a pre-image, counted by the probe \
          in one extra render; render time is the median of uncounted renders (at most the asked repeats, \
-         fewer once they have taken a second); memory is the bytes of the structures a filter reads over \
+         fewer once they have taken half a second); memory is the bytes of the structures a filter reads over \
          the texture's."
     );
     out

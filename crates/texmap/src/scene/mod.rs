@@ -124,15 +124,15 @@ impl GroundPlane {
 /// The names of the built-in scenes, in the order `texmap compare` runs them.
 pub const NAMES: [&str; 5] = ["figure5", "tilted45", "zoneplate", "natural", "magnify"];
 
-/// The screen size `texmap compare` uses for scene `name`: 1024×768 (the survey's figure 5 and
-/// the benchmarks' size) except 768×576 for `tilted45` and `natural`, whose far halves are the
-/// slow direct methods' worst case (so the default run stays within two minutes); 256×192 for
-/// every scene with `--quick`.
+/// The screen size `texmap compare` uses for scene `name`: 1024×768 for `figure5` and
+/// `magnify` (the survey's figure and the benchmarks' size), 768×576 for the others, whose
+/// slow direct methods would otherwise keep the default run from finishing within two
+/// minutes; 256×192 for every scene with `--quick`.
 pub fn default_size(name: &str, quick: bool) -> (u32, u32) {
     match (quick, name) {
         (true, _) => (256, 192),
-        (false, "tilted45" | "natural") => (768, 576),
-        (false, _) => (1024, 768),
+        (false, "figure5" | "magnify") => (1024, 768),
+        (false, _) => (768, 576),
     }
 }
 
