@@ -20,7 +20,7 @@ use crate::scene::Scene;
 use crate::texture::{Image, Wrap};
 
 /// Bumped whenever the sampler's output changes for the same inputs.
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// The header line that opens every cache file.
 const MAGIC: &[u8] = b"texmap reference v1\n";

@@ -331,16 +331,23 @@ fn sample_pixel<M: Mapping, S: Source>(
     let (x0, y0) = (f64::from(x), f64::from(y));
     // The longest one-pixel steps over the pixel (its corners and centre).
     let (mut len_x, mut len_y) = (0f64, 0f64);
+    let mut seen = 0;
     for (cx, cy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
         if let Some(fp) = mapping.footprint(x0 + cx, y0 + cy) {
             let (lx, ly) = fp.side_lengths();
             len_x = len_x.max(f64::from(lx));
             len_y = len_y.max(f64::from(ly));
+            seen += 1;
         } else {
             // A corner past the horizon: the footprint is unbounded there.
             len_x = f64::INFINITY;
             len_y = f64::INFINITY;
         }
+    }
+    if seen == 0 {
+        // Nothing of the pixel maps (all sky, for a homography whose w is linear in screen
+        // space): the fewest strata, which all read the border.
+        (len_x, len_y) = (0.0, 0.0);
     }
     let (nx, ny) = options.strata(len_x, len_y);
     let mut rng = PixelRng::new(x, y, 0x7ef, options.seed);
