@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use crate::error::Result;
 use crate::filter::FilterKind;
-use crate::metrics::{self, Flip, Quality, Region, Spectral};
+use crate::metrics::{self, Quality, Region, Spectral};
 use crate::probe::CountingProbe;
 use crate::reference::{cache, ReferenceOptions, References};
 use crate::scan::{self, Target};
@@ -45,8 +45,6 @@ pub struct Scores {
     /// Aliasing and blur against the Gaussian reference, distant top half (where the filters
     /// differ most: the report's main figures).
     pub spectral_far: Spectral,
-    /// The per-pixel FLIP map against the Gaussian reference (for the sheets).
-    pub flip: Flip,
 }
 
 /// One filter's result on a scene.
@@ -203,22 +201,15 @@ pub fn run_scene(scene: &Scene, options: &Options, on_step: &(dyn Fn(Step) + Syn
 pub fn score(image: &Image, references: &References) -> Result<Scores> {
     let (whole, far) = (Region::whole(image), Region::top_half(image));
     let gaussian = &references.gaussian;
-    let flip = metrics::flip(image, gaussian)?;
-    let quality = |region: Region| -> Result<Quality> {
-        Ok(Quality {
-            psnr_db: metrics::psnr(image, gaussian, region)?,
-            ssim: metrics::ssim(image, gaussian, region)?,
-            flip_mean: flip.mean(region),
-            flip_p95: flip.percentile(region, 95.0),
-        })
-    };
+    // One FLIP run and one SSIM map serve both regions.
+    let [whole_quality, far_quality]: [Quality; 2] =
+        metrics::quality_regions(image, gaussian, &[whole, far])?.try_into().expect("one quality per region");
     Ok(Scores {
         psnr_box: metrics::psnr(image, &references.box_filter, whole)?,
         psnr_box_far: metrics::psnr(image, &references.box_filter, far)?,
-        whole: quality(whole)?,
-        far: quality(far)?,
+        whole: whole_quality,
+        far: far_quality,
         spectral: metrics::spectral(image, gaussian, whole)?,
         spectral_far: metrics::spectral(image, gaussian, far)?,
-        flip,
     })
 }

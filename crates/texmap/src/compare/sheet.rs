@@ -3,7 +3,7 @@
 
 use glam::Vec4;
 
-use crate::compare::{FilterRun, SceneRun};
+use crate::compare::{summary, FilterRun, SceneRun};
 use crate::error::Result;
 use crate::metrics;
 use crate::report;
@@ -73,21 +73,9 @@ fn label(r: &FilterRun) -> String {
 
 /// Mean of `f` over the scenes' runs of each filter, in the first scene's order.
 fn per_filter(scenes: &[SceneRun], f: impl Fn(&FilterRun) -> f64) -> Vec<(String, f64)> {
-    let Some(first) = scenes.first() else { return Vec::new() };
-    first
-        .runs
-        .iter()
-        .map(|r0| {
-            let values: Vec<f64> = scenes
-                .iter()
-                .filter_map(|s| s.runs.iter().find(|r| r.kind == r0.kind))
-                .map(&f)
-                .filter(|v| v.is_finite())
-                .collect();
-            let mean =
-                if values.is_empty() { f64::NAN } else { values.iter().sum::<f64>() / values.len() as f64 };
-            (r0.kind.to_string(), mean)
-        })
+    summary::filters(scenes)
+        .into_iter()
+        .map(|kind| (kind.to_string(), summary::mean_over_scenes(scenes, kind, &f)))
         .collect()
 }
 

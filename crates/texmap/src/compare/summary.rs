@@ -115,7 +115,7 @@ pub struct RunInfo {
 }
 
 /// Mean of `f` over the scenes where `kind` ran, skipping non-finite values.
-fn mean_over_scenes(scenes: &[SceneRun], kind: FilterKind, f: impl Fn(&FilterRun) -> f64) -> f64 {
+pub(crate) fn mean_over_scenes(scenes: &[SceneRun], kind: FilterKind, f: impl Fn(&FilterRun) -> f64) -> f64 {
     let values: Vec<f64> = scenes
         .iter()
         .filter_map(|s| s.runs.iter().find(|r| r.kind == kind))
@@ -135,7 +135,7 @@ fn find<'a>(scenes: &'a [SceneRun], name: &str, kind: FilterKind) -> Option<&'a 
 }
 
 /// The filters in the order of the first scene.
-fn filters(scenes: &[SceneRun]) -> Vec<FilterKind> {
+pub(crate) fn filters(scenes: &[SceneRun]) -> Vec<FilterKind> {
     scenes.first().map(|s| s.runs.iter().map(|r| r.kind).collect()).unwrap_or_default()
 }
 
