@@ -148,6 +148,48 @@ impl Texture {
         Some(&self.image.texels()[start..start + n])
     }
 
+    /// The longest run `(i0, j), …, (last, j)`, `last ≤ i1`, that is one slice of the image as
+    /// given or after moving it by whole periods (a span across a repeat period's end comes in
+    /// two pieces), with `last`, reporting its texels as reads; `None` (nothing read) when
+    /// texel `(i0, j)` itself is not in the image that way (past a clamp, border or mirror
+    /// edge, a border row) or `i1 < i0`: read those through [`Texture::fetch`].
+    #[inline(always)]
+    pub fn row_piece<P: Probe>(&self, i0: i32, i1: i32, j: i32, probe: &mut P) -> Option<(&[Rgba], i32)> {
+        let row = self.t.resolve(j)?;
+        let r0 = self.s.reduce(i0);
+        let w = self.image.width();
+        if i1 < i0 || r0 < 0 || r0 >= w as i32 {
+            return None;
+        }
+        let n = (i64::from(i1) - i64::from(i0)).min(i64::from(w as i32 - 1 - r0)) as usize + 1;
+        probe.texel_reads(n as u32);
+        let start = row as usize * w as usize + r0 as usize;
+        Some((&self.image.texels()[start..start + n], i0 + (n as i32 - 1)))
+    }
+
+    /// [`Texture::row_piece`] for the column `i`: texels `(i, j0), …, (i, last)`.
+    #[inline(always)]
+    pub fn column_piece<P: Probe>(
+        &self,
+        i: i32,
+        j0: i32,
+        j1: i32,
+        probe: &mut P,
+    ) -> Option<(Strided<'_>, i32)> {
+        let column = self.s.resolve(i)?;
+        let r0 = self.t.reduce(j0);
+        let h = self.image.height();
+        if j1 < j0 || r0 < 0 || r0 >= h as i32 {
+            return None;
+        }
+        let n = (i64::from(j1) - i64::from(j0)).min(i64::from(h as i32 - 1 - r0)) as usize + 1;
+        probe.texel_reads(n as u32);
+        let w = self.image.width() as usize;
+        let start = r0 as usize * w + column as usize;
+        let texels = &self.image.texels()[start..start + (n - 1) * w + 1];
+        Some((Strided { texels, stride: w, len: n }, j0 + (n as i32 - 1)))
+    }
+
     /// [`Texture::row_slice`] for the column `i`: texels `(i, j0), …, (i, j1)` as a
     /// [`Strided`] view of the image, reporting `j1 − j0 + 1` reads; `None` (nothing read)
     /// under the same conditions along the column.
@@ -308,6 +350,19 @@ impl<'a> Strided<'a> {
     pub fn get(&self, k: usize) -> Rgba {
         self.texels[k * self.stride]
     }
+
+    /// Texel `min(k, len − 1)`, with no bounds check: for inner loops whose last lanes repeat
+    /// the last texel.
+    ///
+    /// # Safety
+    /// `len ≥ 1`.
+    #[inline(always)]
+    pub unsafe fn get_or_last(&self, k: usize) -> Rgba {
+        let k = k.min(self.len - 1);
+        // SAFETY: `texels` holds `(len − 1)·stride + 1` texels (see `Texture::column_slice`
+        // and `Window::column`), and `k ≤ len − 1` (`len ≥ 1` by the caller).
+        unsafe { *self.texels.get_unchecked(k * self.stride) }
+    }
 }
 
 /// One axis's wrap mode with what makes it fast: integer division is the costliest step of a
@@ -445,6 +500,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn pieces_are_the_fetched_texels_in_order() {
+        // Walking a span piece by piece (a texel by `fetch` wherever no piece starts) reads
+        // exactly the texels `fetch` gives, counting each once, for rows and columns; a
+        // repeat span across a period's end comes in two pieces.
+        let img = Image::from_fn(5, 4, |i, j| Vec4::new(i as f32, j as f32, (i * j) as f32, 1.0)).unwrap();
+        for s in Wrap::ALL {
+            for t in Wrap::ALL {
+                let mode = WrapMode { s, t, border: Vec4::splat(0.5) };
+                let tex = Texture::new(img.clone(), mode);
+                for line in [-3, -1, 0, 2, 3, 6] {
+                    for a0 in [-13, -6, -1, 0, 2, 3, 4, 9, 1 << 29] {
+                        for len in [1, 2, 4, 5, 11] {
+                            let a1 = a0 + len - 1;
+                            for rows in [true, false] {
+                                let fetch = |a: i32| match rows {
+                                    true => tex.fetch(a, line, &mut NoCount),
+                                    false => tex.fetch(line, a, &mut NoCount),
+                                };
+                                let mut p = CountingProbe::new();
+                                let (mut got, mut pieces, mut a) = (Vec::new(), 0, a0);
+                                while a <= a1 {
+                                    let piece = match rows {
+                                        true => {
+                                            tex.row_piece(a, a1, line, &mut p).map(|(l, e)| (l.to_vec(), e))
+                                        }
+                                        false => tex
+                                            .column_piece(line, a, a1, &mut p)
+                                            .map(|(l, e)| ((0..l.len()).map(|k| l.get(k)).collect(), e)),
+                                    };
+                                    match piece {
+                                        Some((texels, last)) => {
+                                            assert!(
+                                                last >= a
+                                                    && last <= a1
+                                                    && texels.len() as i32 == last - a + 1
+                                            );
+                                            got.extend(texels);
+                                            pieces += 1;
+                                            a = last + 1;
+                                        }
+                                        None => {
+                                            got.push(fetch(a));
+                                            p.texel_reads(1);
+                                            a += 1;
+                                        }
+                                    }
+                                }
+                                let want: Vec<Rgba> = (a0..=a1).map(fetch).collect();
+                                let case = format!("{s}/{t} rows {rows} line {line} from {a0} len {len}");
+                                assert_eq!(got, want, "{case}");
+                                assert_eq!(p.pending_texel_reads(), len as u64, "{case}");
+                                let size = if rows { 5 } else { 4 };
+                                let wrap = if rows { s } else { t };
+                                if wrap == Wrap::Repeat
+                                    && len <= size
+                                    && (rows && t != Wrap::Border || !rows && s != Wrap::Border)
+                                {
+                                    assert!(pieces <= 2, "{case}: {pieces} pieces");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(Texture::new(img, WrapMode::default()).row_piece(3, 2, 0, &mut NoCount).is_none());
     }
 
     #[test]

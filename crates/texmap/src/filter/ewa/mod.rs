@@ -4,16 +4,19 @@
 //!
 //! Both map a circular pixel (radius 1, footprint model (ii) of ALGORITHMS.md §0) to the
 //! ellipse `M = J Jᵀ`, add Heckbert's `+1` reconstruction term at the level they read, and sum
-//! the texels of each line's exact span of the ellipse (rows, or columns for ellipses taller
-//! than wide), weighted by the kernel's radial profile as a function of the quadratic form `Q`
+//! the texels under it line by line (rows, or columns for ellipses taller than wide; each line
+//! over its exact span, or, for polynomial weights, over the widest chord's width), weighted by the kernel's radial profile as a function of the quadratic form `Q`
 //! (no square root per texel): a polynomial in `Q` where one fits (the Gaussians, the box,
 //! Lanczos), otherwise [`crate::kernel::KernelTable`]'s table in `Q`. Kernels with negative
 //! lobes get a wider ellipse and a guarded normalisation, which bound their overshoot
 //! (`weights.rs`, `Lobes`).
 //!
-//! Files: `sum.rs` (one level's weighted sum), `weights.rs` (the weight function),
-//! `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
+//! Files: `sum.rs` (one level's weighted sum), `parallelogram.rs` (its walk for polynomial
+//! weights, with the AVX2 loop), `line.rs` (how a line is read and summed), `weights.rs` (the
+//! weight function), `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
 
+mod line;
+mod parallelogram;
 mod pyramid;
 mod sum;
 mod weights;
@@ -258,6 +261,6 @@ impl Filter for Ewa {
         let (u, v) = self.levels.to_level(l, u, v);
         let (uc, vc) = (u - 0.5, v - 0.5);
         let texture = self.levels.level(l);
-        filtered(texture, &self.weights, &m, uc, vc, 0, probe)
+        filtered(texture, &self.weights, &m, uc, vc, probe)
     }
 }

@@ -316,10 +316,11 @@ impl EwaLevels {
 ///    alone (magnification: the `+1` reconstruction);
 /// 3. on levels `⌊λ⌋` and `⌊λ⌋ + 1`: scales the ellipse to the level ([`Pyramid::scale`],
 ///    exact for odd sizes), adds the identity (Heckbert's `+1`: a one-texel Gaussian
-///    reconstruction, so semi-axes are at least a texel), and sums the texels of each line's
-///    exact span under it (rows, or columns for ellipses taller than wide; with polynomial
-///    weights, an ellipse whose bounding box is at most 16 × 16 texels sums that whole box,
-///    weight 0 outside the ellipse, with no per-line set-up), weighted by
+///    reconstruction, so semi-axes are at least a texel), and sums the texels under it line by
+///    line (rows, or columns for ellipses taller than wide; with polynomial weights each line
+///    spans the ellipse's widest chord, a parallelogram holding the ellipse with weight 0
+///    outside it and no per-line square root, eight texels at a time in AVX2 where the CPU
+///    has it; otherwise each line's exact span), weighted by
 ///    [`EwaMipOptions::kernel`] at `Q = dᵀ M⁻¹ d < 1` (a function of `Q`, no square root per
 ///    texel; within 2e-6 of the default Gaussian), normalized by the weight sum;
 /// 4. blends the two by `frac(λ)`. A level past the coarsest returns the coarsest (1×1) texel
@@ -340,19 +341,15 @@ impl EwaLevels {
 ///
 /// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
 /// coarse level half that; reads are bounded by [`EwaMip::max_texel_reads`] (436 for the default
-/// `N = 16`; the bounding-box path reads at most that bound's share for its level), about
-/// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on the line path, up to `4/π` times more
-/// (the box) on small ellipses: proportional to the eccentricity, as the survey says (figure 5
-/// at 1024×768: 50.6 reads a lookup on average, 304 at most; 39 with lines only, but the box
-/// skips the per-line square roots and rounding and is ~8% faster). One multiply per texel
-/// read, plus one per level and one for the blend.
+/// `N = 16`; the parallelogram is walked only when it reads no more than the exact spans'
+/// bound for its ellipse allows), about `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))`
+/// on exact spans, up to `4/π` times more on the parallelogram: proportional to the
+/// eccentricity, as the survey says (figure 5 at 1024×768: 49.2 reads a lookup on average, 389
+/// at most). One multiply per texel read, plus one per level and one for the blend.
 #[derive(Clone, Debug)]
 pub struct EwaMip {
     levels: EwaLevels,
     weights: Weights,
-    /// The most texels the small-ellipse path may read on the fine and the coarse level: the
-    /// terms `⌊R(2N, 2)⌋` and `⌊R(N, 1)⌋` of [`EwaMip::max_texel_reads`].
-    small_reads: [i32; 2],
     options: EwaMipOptions,
 }
 
@@ -389,12 +386,7 @@ impl EwaMip {
         options.check(&weights)?;
         let n = f64::from(options.max_anisotropy);
         let s = weights.support();
-        Ok(Self {
-            levels: EwaLevels::with_support(pyramid, n, s),
-            small_reads: [level_reads(2.0 * n, 2.0, s).floor() as i32, level_reads(n, 1.0, s).floor() as i32],
-            weights,
-            options: *options,
-        })
+        Ok(Self { levels: EwaLevels::with_support(pyramid, n, s), weights, options: *options })
     }
 
     /// The options the filter was built with.
@@ -465,7 +457,7 @@ impl EwaMip {
         let (u, v) = self.levels.to_level(l, p.u, p.v);
         let texture = self.levels.level(l);
         let (uc, vc) = (u - 0.5, v - 0.5);
-        filtered(texture, &self.weights, &m, uc, vc, self.small_reads[role as usize], probe)
+        filtered(texture, &self.weights, &m, uc, vc, probe)
     }
 }
 

@@ -5,10 +5,12 @@
 use glam::{DVec4, Vec4};
 
 use crate::filter::ellipse::Ellipse;
+use crate::filter::ewa::line::{Columns, Lines, Rows, Run, Span, WindowColumns, WindowRows};
+use crate::filter::ewa::parallelogram::Parallelogram;
 use crate::filter::ewa::weights::{Profile, Weights, WithProfile, SEGMENT};
 use crate::filter::mip::{bilerp, bilinear_split};
 use crate::probe::Probe;
-use crate::texture::{Rgba, Strided, Texture, Window};
+use crate::texture::{Rgba, Texture};
 
 /// Texel-centre coordinates are clamped to `±2^29` before indexing. Periodic axes are reduced
 /// to one period first, so this only moves clamp and border axes; an ellipse evaluated here
@@ -31,19 +33,19 @@ fn round_i32(x: f64) -> i32 {
 /// `lo` it may give `lo + 1` (ties round to even). Used for span ends, where an integer end is
 /// on the rim (`Q = 1`, weight 0): skipping it changes no value. `|lo| < 2^31`.
 #[inline(always)]
-fn first_inside(lo: f64) -> i32 {
+pub(super) fn first_inside(lo: f64) -> i32 {
     round_i32(lo + 0.5)
 }
 
 /// `⌊hi⌋`, except that an integer `hi` may give `hi − 1`, as [`first_inside`].
 #[inline(always)]
-fn last_inside(hi: f64) -> i32 {
+pub(super) fn last_inside(hi: f64) -> i32 {
     round_i32(hi - 0.5)
 }
 
 /// `⌊x⌋` for `|x| < 2^31`, exactly (a point's texel, where the tie matters).
 #[inline(always)]
-fn floor_i32(x: f64) -> i32 {
+pub(super) fn floor_i32(x: f64) -> i32 {
     let r = round_i32(x);
     r - i32::from(f64::from(r) > x)
 }
@@ -62,9 +64,9 @@ pub(crate) fn texel_bound(m: &Ellipse) -> f64 {
     std::f64::consts::PI * m.det().sqrt() + 2.0 * (hu + hv) + 1.0
 }
 
-/// The largest `m00` and `m11` (after the `+1`) the whole-box path takes: bounding-box
-/// half-widths up to 7.5 texels, so at most 16 texels a side.
-const SMALL_M: f64 = 7.5 * 7.5;
+/// The most texels the parallelogram walk reads (more go the line walk): its f32 sums stay
+/// within about `2^-14` of the f64 ones.
+const PARALLELOGRAM_READS: f64 = 1024.0;
 
 /// Bounding-box half-widths at or past this (texels) are not evaluated (NaN included): the
 /// callers' cost caps keep every ellipse below it, and `|centre ± half-width| < 2^31` keeps the
@@ -74,7 +76,7 @@ const MAX_HALF_WIDTH: f64 = (1u64 << 28) as f64;
 /// One level's weighted sum `Σ w·T`, weight sum `Σ w` and, for kernels with negative lobes
 /// ([`Profile::SIGNED`]; 0 otherwise), magnitude `Σ |w|`.
 enum Sums {
-    /// From the whole-box path: f32 (at most 256 terms).
+    /// From the parallelogram walk: f32 (at most [`PARALLELOGRAM_READS`] terms).
     Box(Vec4, f32, f32),
     /// From the line path: f64 totals of f32 segment sums.
     Lines(DVec4, f64, f64),
@@ -85,12 +87,13 @@ enum Sums {
 /// in texel-centre coordinates (texel `i`'s centre is at `uc = i`), weighted by `weights`.
 ///
 /// Two walks, the same weights `W(Q)` of the same texels up to f32 rounding:
-/// - **whole box**, for polynomial weights ([`Profile::BOX`]) when `m00, m11 ≤ 7.5²` and the
-///   box holds at most `max_box_reads` texels: every texel of the bounding box
-///   `[uc ± √m00] × [vc ± √m11]` row by row, weight 0 outside `Q < 1`, with no per-row square
-///   root or rounding. Reads up to `4 √(m00 m11) + 2(√m00 + √m11) + 1`; `max_box_reads` keeps
-///   it inside the caller's bound (0 turns the box off).
-/// - **lines** otherwise, along the longer bounding-box side (rows when wider than tall,
+/// - **parallelogram**, for polynomial weights ([`Profile::BOX`]) when it reads at most as many
+///   texels as [`texel_bound`] allows (and at most [`PARALLELOGRAM_READS`]): lines along the
+///   longer bounding-box side, each over the fixed half-width `h = √(det/m11)` around its
+///   centre `U* = m01·V/m11` (the ellipse's widest chord, so the lines tile a parallelogram
+///   holding the ellipse), weight 0 where `Q ≥ 1`: no square root per line, and about `4/π`
+///   of the ellipse's texels read.
+/// - **lines** otherwise (large round ellipses, long tables), along the longer bounding-box side (rows when wider than tall,
 ///   columns otherwise), so few lines pay the per-line set-up: row `j` (offset `V = j − vc`)
 ///   meets the ellipse `Q < 1` in the exact interval `U ∈ U* ± h` with `U* = m01·V/m11` and
 ///   `h = √((1 − V²/m11)·det/m11)`, found in f64; inside it `Q = a (U − U*)² + V²/m11` with
@@ -117,7 +120,6 @@ pub(crate) fn filtered<P: Probe>(
     m: &Ellipse,
     uc: f64,
     vc: f64,
-    max_box_reads: i32,
     probe: &mut P,
 ) -> Rgba {
     struct Job<'a, 'p, P> {
@@ -137,7 +139,7 @@ pub(crate) fn filtered<P: Probe>(
             }
         }
     }
-    let lookup = Lookup { texture, m, uc, vc, max_box_reads };
+    let lookup = Lookup { texture, m, uc, vc };
     weights.with(Job { lookup, weights, probe })
 }
 
@@ -147,37 +149,35 @@ struct Lookup<'a> {
     m: &'a Ellipse,
     uc: f64,
     vc: f64,
-    max_box_reads: i32,
 }
 
 /// [`filtered`] for one weight representation.
 #[inline(always)]
 fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe: &mut P) -> Sums {
-    let &Lookup { texture, m, uc, vc, max_box_reads } = lookup;
+    let &Lookup { texture, m, uc, vc } = lookup;
     let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
     if !(hu < MAX_HALF_WIDTH && hv < MAX_HALF_WIDTH) {
         return Sums::Lines(DVec4::ZERO, 0.0, 0.0);
     }
     let uc = uc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
     let vc = vc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
+    if W::BOX {
+        let walk = if m.m00 >= m.m11 {
+            Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv)
+        } else {
+            Parallelogram::new(m.m11, m.m01, m.m00, vc, uc, hu)
+        };
+        if walk.reads <= PARALLELOGRAM_READS && walk.reads <= texel_bound(m) {
+            let (sum, weight, magnitude) = walk.sums(texture, m.m00 >= m.m11, weights, probe);
+            return Sums::Box(sum, weight, magnitude);
+        }
+    }
     let (x0, x1) = (first_inside(uc - hu), last_inside(uc + hu));
     let (y0, y1) = (first_inside(vc - hv), last_inside(vc + hv));
     // Inside the level (nearly always): lines are slices of one window, no wrap logic per line.
     // A line's span is inside the box up to f64 rounding of its ends (far below a texel), so
     // within one texel of it: the margin keeps every span whole.
     let window = texture.window(x0 - 1, x1 + 1, y0 - 1, y1 + 1);
-    if W::BOX && m.m00 <= SMALL_M && m.m11 <= SMALL_M {
-        let (nx, ny) = ((x1 - x0 + 1).max(0), (y1 - y0 + 1).max(0));
-        if nx * ny <= max_box_reads {
-            let bounds = (x0, x1, y0, y1);
-            let (sum, weight, magnitude) = match window {
-                Some(w) => whole_box(WindowRows(w), weights, m, uc, vc, bounds, probe),
-                None => whole_box(Rows(texture), weights, m, uc, vc, bounds, probe),
-            };
-            probe.multiplies((nx * ny) as u32);
-            return Sums::Box(sum, weight, magnitude);
-        }
-    }
     let (sum, weight, magnitude) = match (m.m00 >= m.m11, window) {
         (true, Some(w)) => lines(m.m00, m.m01, m.m11, uc, vc, weights, probe, WindowRows(w)),
         (false, Some(w)) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, WindowColumns(w)),
@@ -185,235 +185,6 @@ fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe
         (false, None) => lines(m.m11, m.m01, m.m00, vc, uc, weights, probe, Columns(texture)),
     };
     Sums::Lines(sum, weight, magnitude)
-}
-
-/// A line of texels: `len` texels, texel `k` read by `at`.
-trait Line {
-    fn len(&self) -> usize;
-    fn at<P: Probe>(&self, k: usize, probe: &mut P) -> Rgba;
-}
-
-/// A row slice (its reads already reported).
-impl Line for &[Rgba] {
-    #[inline(always)]
-    fn len(&self) -> usize {
-        <[Rgba]>::len(self)
-    }
-
-    #[inline(always)]
-    fn at<P: Probe>(&self, k: usize, _probe: &mut P) -> Rgba {
-        self[k]
-    }
-}
-
-/// A column slice (its reads already reported).
-impl Line for Strided<'_> {
-    #[inline(always)]
-    fn len(&self) -> usize {
-        Strided::len(self)
-    }
-
-    #[inline(always)]
-    fn at<P: Probe>(&self, k: usize, _probe: &mut P) -> Rgba {
-        self.get(k)
-    }
-}
-
-/// A line across an edge or a period's end, read texel by texel through [`Texture::fetch`].
-struct Fetched<'a> {
-    texture: &'a Texture,
-    /// The first texel along the line and the line's index.
-    x0: i32,
-    y: i32,
-    len: usize,
-    /// Rows (`(x0 + k, y)`) or columns (`(y, x0 + k)`).
-    rows: bool,
-}
-
-impl Line for Fetched<'_> {
-    #[inline(always)]
-    fn len(&self) -> usize {
-        self.len
-    }
-
-    #[inline(always)]
-    fn at<P: Probe>(&self, k: usize, probe: &mut P) -> Rgba {
-        let x = self.x0.wrapping_add(k as i32);
-        if self.rows {
-            self.texture.fetch(x, self.y, probe)
-        } else {
-            self.texture.fetch(self.y, x, probe)
-        }
-    }
-}
-
-/// Texels `x0..=x1` of line `y`.
-#[derive(Clone, Copy)]
-struct Span {
-    x0: i32,
-    x1: i32,
-    y: i32,
-}
-
-/// The sums of one run of texels: `Σ w·T`, and `Σ w` and `Σ |w|` in four lanes (the last 0
-/// unless [`Profile::SIGNED`]).
-type RunSums = (Vec4, Vec4, Vec4);
-
-/// How [`lines`] and [`whole_box`] read a [`Span`]: a slice when the line lies inside the
-/// level, texel by texel otherwise; the weighted sums of `run` over it.
-trait Lines {
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums;
-}
-
-/// Lines are rows: `x = i`, `y = j`.
-struct Rows<'a>(&'a Texture);
-
-impl Lines for Rows<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        match self.0.row_slice(span.x0, span.x1, span.y, probe) {
-            Some(line) => run.over(&line, probe),
-            None => run.over(&fetched(self.0, span, true), probe),
-        }
-    }
-}
-
-/// Lines are columns: `x = j`, `y = i`.
-struct Columns<'a>(&'a Texture);
-
-impl Lines for Columns<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        match self.0.column_slice(span.y, span.x0, span.x1, probe) {
-            Some(line) => run.over(&line, probe),
-            None => run.over(&fetched(self.0, span, false), probe),
-        }
-    }
-}
-
-/// Rows of a [`Window`] (which holds every span whole: see [`accumulate_with`]).
-struct WindowRows<'a>(Window<'a>);
-
-impl Lines for WindowRows<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        run.over(&self.0.row(span.x0, span.x1, span.y, probe), probe)
-    }
-}
-
-/// Columns of a [`Window`], as [`WindowRows`].
-struct WindowColumns<'a>(Window<'a>);
-
-impl Lines for WindowColumns<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        run.over(&self.0.column(span.y, span.x0, span.x1, probe), probe)
-    }
-}
-
-/// The span read through [`Texture::fetch`] (empty when `x1 < x0`).
-#[cold]
-fn fetched(texture: &Texture, span: Span, rows: bool) -> Fetched<'_> {
-    let len = (i64::from(span.x1) - i64::from(span.x0) + 1).max(0) as usize;
-    Fetched { texture, x0: span.x0, y: span.y, len, rows }
-}
-
-/// The weights along one line: texel `k` has `s = 2Q − 1 = a2 (t0 + k)² + k2`.
-#[derive(Clone, Copy)]
-struct Run<'w, W> {
-    weights: &'w W,
-    a2: Vec4,
-    k2: Vec4,
-    t0: f32,
-}
-
-/// Lane offsets `0, 1, 2, 3`.
-const LANES: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
-
-impl<W: Profile> Run<'_, W> {
-    /// `(Σ w·T, Σ w, Σ |w|)` over `line` (the weight sums in four lanes, the magnitude only
-    /// for [`Profile::SIGNED`]): the weights four at a time, each texel scaled by its lane, two
-    /// accumulators.
-    #[inline(always)]
-    fn over<L: Line, P: Probe>(self, line: &L, probe: &mut P) -> RunSums {
-        let n = line.len();
-        let mut t = LANES + self.t0;
-        let (mut s0, mut s1) = (Vec4::ZERO, Vec4::ZERO);
-        let (mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO);
-        let mut k = 0;
-        while k + 4 <= n {
-            let w = self.weights.at(self.a2 * (t * t) + self.k2);
-            weight += w;
-            if W::SIGNED {
-                magnitude += w.abs();
-            }
-            s0 += line.at(k, probe) * Vec4::splat(w.x) + line.at(k + 2, probe) * Vec4::splat(w.z);
-            s1 += line.at(k + 1, probe) * Vec4::splat(w.y) + line.at(k + 3, probe) * Vec4::splat(w.w);
-            k += 4;
-            t += 4.0;
-        }
-        let rest = n - k;
-        if rest > 0 {
-            // Only the first `rest` lanes are texels of the line.
-            let w = self.weights.at(self.a2 * (t * t) + self.k2);
-            let w = Vec4::select(LANES.cmplt(Vec4::splat(rest as f32)), w, Vec4::ZERO);
-            weight += w;
-            if W::SIGNED {
-                magnitude += w.abs();
-            }
-            s0 += line.at(k, probe) * Vec4::splat(w.x);
-            if rest > 1 {
-                s1 += line.at(k + 1, probe) * Vec4::splat(w.y);
-            }
-            if rest > 2 {
-                s0 += line.at(k + 2, probe) * Vec4::splat(w.z);
-            }
-        }
-        (s0 + s1, weight, magnitude)
-    }
-}
-
-/// The whole-box walk of [`filtered`] over `x0..=x1 × y0..=y1`, read as `rows`:
-/// `Q = a t² + V²/m11` with `t = U − m01·V/m11`, in f32 from f64 offsets of at most 8.5 texels
-/// (so `t` is within about 1e-6 texel and `Q` within about 2e-6 of exact), weight 0 where
-/// `Q ≥ 1`; the sums (and the magnitude `Σ|w|`, 0 unless [`Profile::SIGNED`]) in f32 (at most
-/// 256 terms).
-#[inline(always)]
-fn whole_box<P: Probe, W: Profile, L: Lines>(
-    rows: L,
-    weights: &W,
-    m: &Ellipse,
-    uc: f64,
-    vc: f64,
-    (x0, x1, y0, y1): (i32, i32, i32, i32),
-    probe: &mut P,
-) -> (Vec4, f32, f32) {
-    // One division: r = 1/(m11 det), so 1/m11 = det·r and a = m11/det = m11²·r. A degenerate
-    // ellipse gives NaN weights, which are 0: the caller's fallback.
-    let det = m.det();
-    let r = 1.0 / (m.m11 * det);
-    let inv_myy = det * r;
-    let a2 = Vec4::splat((2.0 * m.m11 * m.m11 * r) as f32);
-    let slope = (m.m01 * inv_myy) as f32;
-    let inv_myy2 = (2.0 * inv_myy) as f32;
-    let dx0 = (f64::from(x0) - uc) as f32;
-    let mut dy = (f64::from(y0) - vc) as f32;
-    let mut sum = Vec4::ZERO;
-    let (mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO);
-    // Exclusive range (|y1| < 2^30).
-    for y in y0..y1 + 1 {
-        // s = 2Q − 1 = 2a t² + (2V²/m11 − 1).
-        let k2 = Vec4::splat(inv_myy2 * dy * dy - 1.0);
-        let t0 = dx0 - slope * dy;
-        dy += 1.0;
-        let (s, w, a) = rows.sum(Span { x0, x1, y }, probe, Run { weights, a2, k2, t0 });
-        sum += s;
-        weight += w;
-        if W::SIGNED {
-            magnitude += a;
-        }
-    }
-    (sum, weight.element_sum(), magnitude.element_sum())
 }
 
 /// The line walk of [`filtered`]: lines along the first coordinate `x` (centre `xc`)
@@ -517,8 +288,8 @@ fn normalize_signed<P: Probe>(sums: Sums, lookup: &Lookup<'_>, weights: &Weights
 fn cancelled<P: Probe>(lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) -> Rgba {
     match weights.fallback() {
         Some(gaussian) => {
-            let &Lookup { texture, m, uc, vc, max_box_reads } = lookup;
-            filtered(texture, gaussian, m, uc, vc, max_box_reads, probe)
+            let &Lookup { texture, m, uc, vc } = lookup;
+            filtered(texture, gaussian, m, uc, vc, probe)
         }
         None => bilinear_at(lookup.texture, lookup.uc, lookup.vc, probe),
     }
@@ -596,7 +367,7 @@ mod tests {
                 // Off the grid of rational offsets, so no texel lies on the rim (`Q = 1`), where
                 // the Gaussian's weight jumps from e^−2 to 0.
                 let (uc, vc) = (7.0 + (f64::from(a) + 0.371) / 40.0, 7.0 + (f64::from(b) + 0.613) / 40.0);
-                let out = filtered(&texture, &weights, &disc, uc, vc, 0, &mut crate::probe::NoProbe);
+                let out = filtered(&texture, &weights, &disc, uc, vc, &mut crate::probe::NoProbe);
                 let k = lobes.overshoot as f32;
                 assert!(
                     out.is_finite() && out.min_element() >= -k - 1e-4 && out.max_element() <= 1.0 + k + 1e-4

@@ -267,6 +267,13 @@ pub(crate) trait Profile {
 
     /// The weights at `s = 2Q − 1` (four lanes), zero where `s ≥ 1` (`Q ≥ 1`) or NaN.
     fn at(&self, s: Vec4) -> Vec4;
+
+    /// The polynomial when the weights are a [`Short`] one and the kernel is non-negative,
+    /// for loops that evaluate it their own way (eight lanes at a time).
+    #[inline(always)]
+    fn short(&self) -> Option<&Short> {
+        None
+    }
 }
 
 /// A representation of a kernel with negative lobes: the same weights, with
@@ -329,8 +336,21 @@ pub(crate) struct Short {
     odd: [Vec4; 4],
 }
 
+impl Short {
+    /// The even and the odd coefficients, constant first: `E(s²) + s·O(s²)`.
+    #[inline(always)]
+    pub(crate) fn coefficients(&self) -> ([f32; 4], [f32; 4]) {
+        (self.even.map(|c| c.x), self.odd.map(|c| c.x))
+    }
+}
+
 impl Profile for Short {
     const BOX: bool = true;
+
+    #[inline(always)]
+    fn short(&self) -> Option<&Short> {
+        Some(self)
+    }
 
     #[inline(always)]
     fn at(&self, s: Vec4) -> Vec4 {
