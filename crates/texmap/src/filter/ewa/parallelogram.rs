@@ -246,9 +246,10 @@ mod tests {
     use crate::Image;
 
     /// The eight-lane walk (AVX2 and FMA where the CPU has them; this machine's answer is
-    /// printed) gives the four-lane walk's sums within 1e-5 of the weight sum (FMA rounding
-    /// in f32; texels in [0, 1)) and reads the same texels, for rows and columns, every wrap
-    /// mode, and ellipses inside the level, across a repeat period's end and past its edges.
+    /// printed), over the texture's pieces and over a window where the walk lies inside the
+    /// level, gives the four-lane walk's sums within 1e-5 of the weight sum (FMA rounding in
+    /// f32; texels in [0, 1)) and reads the same texels, for rows and columns, every wrap mode,
+    /// and ellipses inside the level, across a repeat period's end and past its edges.
     #[test]
     fn eight_lane_walk_equals_the_four_lane_walk() {
         #[cfg(target_arch = "x86_64")]
@@ -268,8 +269,11 @@ mod tests {
             rows: bool,
         }
         impl WithProfile for Both<'_> {
-            type Output = [(Vec4, f32, u64); 2];
+            type Output = [(Vec4, f32, u64); 3];
             fn run<W: Profile>(self, weights: &W) -> Self::Output {
+                // Through a window where the walk lies inside the level (`sums`' choice).
+                let mut chosen = CountingProbe::new();
+                let c = self.walk.sums(self.texture, self.rows, weights, &mut chosen);
                 let (mut fast, mut plain) = (CountingProbe::new(), CountingProbe::new());
                 let (a, b) = match self.rows {
                     true => (
@@ -281,7 +285,11 @@ mod tests {
                         self.walk.walk(Columns(self.texture), weights, &mut plain),
                     ),
                 };
-                [(a.0, a.1, fast.pending_texel_reads()), (b.0, b.1, plain.pending_texel_reads())]
+                [
+                    (c.0, c.1, chosen.pending_texel_reads()),
+                    (a.0, a.1, fast.pending_texel_reads()),
+                    (b.0, b.1, plain.pending_texel_reads()),
+                ]
             }
         }
         let weights = Weights::new(Kernel::default());
@@ -299,14 +307,16 @@ mod tests {
                         true => Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt()),
                         false => Parallelogram::new(m11, m01, m00, vc, uc, m00.sqrt()),
                     };
-                    let [(s8, w8, r8), (s4, w4, r4)] =
+                    let [chosen, eight, (s4, w4, r4)] =
                         weights.with(Both { walk: &walk, texture: &texture, rows });
                     let case =
                         format!("{wrap} rows {rows} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
-                    assert_eq!(r8, r4, "{case}: reads");
-                    assert!(r8 as f64 <= walk.reads, "{case}: {r8} reads, bound {}", walk.reads);
-                    assert!((w8 - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w8} vs {w4}");
-                    assert!((s8 - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s8} vs {s4}");
+                    for (s, w, r) in [chosen, eight] {
+                        assert_eq!(r, r4, "{case}: reads");
+                        assert!(r as f64 <= walk.reads, "{case}: {r} reads, bound {}", walk.reads);
+                        assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
+                        assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+                    }
                     cases += 1;
                 }
             }
