@@ -5,8 +5,9 @@
 //! Both map a circular pixel (radius 1, footprint model (ii) of ALGORITHMS.md §0) to the
 //! ellipse `M = J Jᵀ`, add Heckbert's `+1` reconstruction term at the level they read, and sum
 //! the texels under it line by line (rows, or columns for ellipses taller than wide; each line
-//! over its exact span, or, for polynomial weights, over the widest chord's width), weighted by the kernel's radial profile as a function of the quadratic form `Q`
-//! (no square root per texel): a polynomial in `Q` where one fits (the Gaussians, the box,
+//! over its exact span, or, for polynomial weights, over the widest chord's width), weighted by
+//! the kernel's radial profile as a function of the quadratic form `Q` (no square root per
+//! texel): a polynomial in `Q` where one fits (the Gaussians, the box,
 //! Lanczos), otherwise [`crate::kernel::KernelTable`]'s table in `Q`. Kernels with negative
 //! lobes get a wider ellipse and a guarded normalisation, which bound their overshoot
 //! (`weights.rs`, `Lobes`).

@@ -9,9 +9,10 @@ use crate::filter::ewa::weights::Profile;
 use crate::probe::Probe;
 use crate::texture::Texture;
 
-/// The parallelogram walk of [`filtered`](super::sum::filtered): lines along `x` (centre `xc`) stacked along `y`
-/// (centre `yc`) for the ellipse `[[mxx, mxy], [mxy, myy]]` in `(x, y)`, each line `y` over
-/// `U* ± h` with `U* = xc + mxy·V/myy` and the widest chord's half-width `h = √(det/myy)`.
+/// The parallelogram walk of [`filtered`](super::sum::filtered): lines along `x` (centre `xc`)
+/// stacked along `y` (centre `yc`) for the ellipse `[[mxx, mxy], [mxy, myy]]` in `(x, y)`, each
+/// line `y` over `U* ± h` with `U* = xc + mxy·V/myy` and the widest chord's half-width
+/// `h = √(det/myy)`.
 pub(super) struct Parallelogram {
     pub xc: f64,
     pub yc: f64,

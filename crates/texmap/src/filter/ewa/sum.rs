@@ -93,12 +93,13 @@ enum Sums {
 ///   centre `U* = m01·V/m11` (the ellipse's widest chord, so the lines tile a parallelogram
 ///   holding the ellipse), weight 0 where `Q ≥ 1`: no square root per line, and about `4/π`
 ///   of the ellipse's texels read.
-/// - **lines** otherwise (large round ellipses, long tables), along the longer bounding-box side (rows when wider than tall,
-///   columns otherwise), so few lines pay the per-line set-up: row `j` (offset `V = j − vc`)
-///   meets the ellipse `Q < 1` in the exact interval `U ∈ U* ± h` with `U* = m01·V/m11` and
-///   `h = √((1 − V²/m11)·det/m11)`, found in f64; inside it `Q = a (U − U*)² + V²/m11` with
-///   `a = m11/det`, evaluated directly per texel in f32 from `t = U − U*` (no running sums, so
-///   no drift along long rows: `Q` is within about `2^-22` of exact everywhere). Columns are
+/// - **lines** otherwise (large round ellipses, tables), along the longer bounding-box side
+///   (rows when wider than tall, columns otherwise), so few lines pay the per-line set-up:
+///   row `j` (offset `V = j − vc`) meets the ellipse `Q < 1` in the exact interval
+///   `U ∈ U* ± h` with `U* = m01·V/m11` and `h = √((1 − V²/m11)·det/m11)`, found in f64;
+///   inside it `Q = a (U − U*)² + V²/m11` with `a = m11/det`, evaluated directly per texel in
+///   f32 from `t = U − U*` (no running sums, so no drift along long rows: `Q` is within about
+///   `2^-22` of exact everywhere). Columns are
 ///   the same with `u` and `v` exchanged. Segments of up to 64 texels are summed in f32, the
 ///   totals in f64 (a level-0 lookup may sum 65 536 texels).
 ///
