@@ -108,57 +108,50 @@ pub(super) struct Span {
 /// unless [`Profile::SIGNED`]).
 pub(super) type RunSums = (Vec4, Vec4, Vec4);
 
-/// How the walks of [`super::sum`] read a [`Span`]: a slice when the line lies inside the
-/// level, texel by texel otherwise; the weighted sums of `run` over it.
+/// How the walks of [`super::sum`] read a [`Span`]: piece by piece ([`Pieces`]: one slice
+/// inside the level, two across a repeat period's end), the rest past an edge texel by texel;
+/// the weighted sums of `run` over it.
 pub(super) trait Lines {
     fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums;
+}
+
+impl<T: Pieces> Lines for T {
+    #[inline(always)]
+    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
+        let (mut sum, mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
+        let mut start = span.x0;
+        while start <= span.x1 {
+            let run = Run { t0: run.t0 + (start - span.x0) as f32, ..run };
+            let (s, w, a) = match self.piece(start, span.x1, span.y, probe) {
+                Some((line, last)) => {
+                    start = last + 1;
+                    run.over(&line, probe)
+                }
+                None => {
+                    let rest = Span { x0: start, ..span };
+                    start = span.x1 + 1;
+                    run.over(&self.fetched(rest), probe)
+                }
+            };
+            sum += s;
+            weight += w;
+            magnitude += a;
+        }
+        (sum, weight, magnitude)
+    }
 }
 
 /// Lines are rows: `x = i`, `y = j`.
 pub(super) struct Rows<'a>(pub &'a Texture);
 
-impl Lines for Rows<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        match self.0.row_slice(span.x0, span.x1, span.y, probe) {
-            Some(line) => run.over(&line, probe),
-            None => run.over(&fetched(self.0, span, true), probe),
-        }
-    }
-}
-
 /// Lines are columns: `x = j`, `y = i`.
 pub(super) struct Columns<'a>(pub &'a Texture);
-
-impl Lines for Columns<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        match self.0.column_slice(span.y, span.x0, span.x1, probe) {
-            Some(line) => run.over(&line, probe),
-            None => run.over(&fetched(self.0, span, false), probe),
-        }
-    }
-}
 
 /// Rows of a [`Window`] (which holds every span whole: see [`super::sum`]).
 pub(super) struct WindowRows<'a>(pub Window<'a>);
 
-impl Lines for WindowRows<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        run.over(&self.0.row(span.x0, span.x1, span.y, probe), probe)
-    }
-}
-
 /// Columns of a [`Window`], as [`WindowRows`].
 pub(super) struct WindowColumns<'a>(pub Window<'a>);
-
-impl Lines for WindowColumns<'_> {
-    #[inline(always)]
-    fn sum<P: Probe, W: Profile>(&self, span: Span, probe: &mut P, run: Run<'_, W>) -> RunSums {
-        run.over(&self.0.column(span.y, span.x0, span.x1, probe), probe)
-    }
-}
 
 /// Lines as slices of the level, for walks that read them their own way.
 pub(super) trait Pieces {

@@ -92,7 +92,7 @@ impl Parallelogram {
     /// The walk in AVX2 and FMA where the CPU has them and the weights are a short polynomial,
     /// [`Self::walk`] otherwise.
     #[inline(always)]
-    fn fast<P: Probe, W: Profile, L: Lines + Pieces>(
+    fn fast<P: Probe, W: Profile, L: Pieces>(
         &self,
         lines: L,
         weights: &W,

@@ -103,9 +103,9 @@ enum Sums {
 ///   the same with `u` and `v` exchanged. Segments of up to 64 texels are summed in f32, the
 ///   totals in f64 (a level-0 lookup may sum 65 536 texels).
 ///
-/// Each line is read as one slice of the level ([`Texture::row_slice`],
-/// [`Texture::column_slice`]) when it lies inside it (periodic axes moved by whole periods),
-/// texel by texel through [`Texture::fetch`] otherwise, and its weights are made four at a time
+/// Each line is read as slices of the level ([`Texture::row_piece`], [`Texture::column_piece`]:
+/// one when it lies inside it, periodic axes moved by whole periods; two across a repeat
+/// period's end), texel by texel through [`Texture::fetch`] past an edge, and its weights are made four at a time
 /// ([`Profile::at`]) and used from registers. Wrap modes apply; one multiply is counted per
 /// texel. An ellipse past [`MAX_HALF_WIDTH`] (or NaN) reads nothing and sums to 0.
 ///
