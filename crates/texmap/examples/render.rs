@@ -31,9 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     println!(
-        "{filter} on {name} {w}x{h}: median {:.2} ms, {:.1} Mpix/s",
+        "{filter} on {name} {w}x{h}: median {:.2} ms, {:.1} Mpix/s (fastest {:.2} ms)",
         median * 1e3,
-        f64::from(w * h) / median / 1e6
+        f64::from(w * h) / median / 1e6,
+        times[0] * 1e3
     );
     Ok(())
 }

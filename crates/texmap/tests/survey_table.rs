@@ -53,6 +53,7 @@ fn texel_reads_per_lookup_match_the_survey_time_column() {
 #[test]
 fn structure_memory_matches_the_survey_memory_column() {
     let texture = noise_texture(512, Wrap::Repeat);
+    const WIDE: f64 = 22_740.0 / (512.0 * 512.0);
     for (name, lo, hi) in [
         ("point", 1.0, 1.0),
         ("trilinear", 1.33, 1.3334),
@@ -65,8 +66,11 @@ fn structure_memory_matches_the_survey_memory_column() {
         // a pyramid; the EWA family and feline read the pyramid.
         ("supersample", 1.0, 1.0),
         ("catmull", 1.33, 1.3334),
-        ("ewa", 1.33, 1.3334),
-        ("ewa-mip", 1.33, 1.3334),
+        // `ewa` and `ewa-mip` also widen the rows of the levels at most 64 texels wide by 64
+        // texels either side: (H + 1)(W + 128) texels each, 22 740 for a 512² texture (0.5%
+        // of a 2048² one).
+        ("ewa", 1.33, 1.3334 + WIDE),
+        ("ewa-mip", 1.33, 1.3334 + WIDE),
         ("feline", 1.33, 1.3334),
         ("stochastic", 1.33, 1.3334),
     ] {

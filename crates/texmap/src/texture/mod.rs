@@ -7,6 +7,8 @@ mod wrap;
 pub use self::image::{check_size, Image, Rgba, MAX_SIDE, MAX_TEXELS};
 pub use self::wrap::{Wrap, WrapMode};
 
+use std::mem::MaybeUninit;
+
 use crate::probe::Probe;
 
 /// An [`Image`] with its wrap modes: what the filters sample.
@@ -167,6 +169,87 @@ impl Texture {
         Some((&self.image.texels()[start..start + n], i0 + (n as i32 - 1)))
     }
 
+    /// The `buffer.len()` texels `(i0, j), (i0 + 1, j), …` with the wrap modes applied, as
+    /// [`Texture::fetch`] gives them: a slice of the image when they lie in one of its rows as
+    /// given or after moving a periodic axis by whole periods, otherwise written into `buffer`
+    /// (whole slices where they run along the image's row, one texel at a time elsewhere).
+    /// Reports nothing (for walks that report their reads in bulk).
+    #[inline(always)]
+    pub(crate) fn row_run<'a>(&'a self, i0: i32, j: i32, buffer: &'a mut [MaybeUninit<Rgba>]) -> &'a [Rgba] {
+        let n = buffer.len();
+        let w = self.image.width() as usize;
+        let row = self.t.resolve(j).map(|row| &self.image.texels()[row as usize * w..][..w]);
+        if let Some(texels) = row {
+            let r = self.s.reduce(i0);
+            if r >= 0 && r as usize + n <= w {
+                return &texels[r as usize..r as usize + n];
+            }
+        }
+        self.row_run_copied(i0, row, buffer)
+    }
+
+    /// [`Texture::row_run`] where the run leaves the image's row `row` (`None`: outside a
+    /// border axis): written into `buffer`.
+    #[inline(never)]
+    fn row_run_copied<'a>(
+        &'a self,
+        i0: i32,
+        row: Option<&'a [Rgba]>,
+        buffer: &'a mut [MaybeUninit<Rgba>],
+    ) -> &'a [Rgba] {
+        let n = buffer.len();
+        let w = self.image.width() as usize;
+        let mut k = 0;
+        while k < n {
+            let i = i0.saturating_add(k as i32);
+            let r = self.s.reduce(i);
+            match row {
+                // A run along the image's row: texels `r, r + 1, …` up to its end.
+                Some(texels) if r >= 0 && (r as usize) < w => {
+                    let run = (n - k).min(w - r as usize);
+                    for (slot, &texel) in buffer[k..k + run].iter_mut().zip(&texels[r as usize..]) {
+                        slot.write(texel);
+                    }
+                    k += run;
+                }
+                _ => {
+                    let texel = match (self.s.resolve(i), row) {
+                        (Some(c), Some(texels)) => texels[c as usize],
+                        _ => self.wrap.border,
+                    };
+                    buffer[k].write(texel);
+                    k += 1;
+                }
+            }
+        }
+        // SAFETY: every element of `buffer` was written above.
+        unsafe { &*(buffer as *const [MaybeUninit<Rgba>] as *const [Rgba]) }
+    }
+
+    /// The texture's rows widened by `apron` texels on either side of one period along `s`
+    /// (`[−apron, P + apron)`, `P` the width, twice it for mirror), wrap modes applied, plus
+    /// one row of the border colour: a walk whose lines stay within the apron reads them
+    /// straight from memory instead of copying each line across the edge. Meant for small
+    /// levels: it holds `(height + 1) · (P + 2·apron)` texels.
+    pub(crate) fn wide_rows(&self, apron: u32) -> WideRows {
+        let span = self.s.period.max(self.image.width());
+        let stride = (span + 2 * apron) as usize;
+        let a = apron as i32;
+        let mut texels = Vec::with_capacity(stride * (self.image.height() as usize + 1));
+        for j in 0..self.image.height() as i32 {
+            texels.extend((-a..span as i32 + a).map(|i| self.fetch(i, j, &mut crate::probe::NoProbe)));
+        }
+        texels.resize(texels.len() + stride, self.wrap.border);
+        WideRows { texels, stride, apron: a, span: span as i32, border_row: self.image.height() }
+    }
+
+    /// Line `j`'s row of `wide` ([`Texture::wide_rows`]): its image row with the wrap modes
+    /// applied, or the border row.
+    #[inline(always)]
+    pub(crate) fn wide_row(&self, wide: &WideRows, j: i32) -> u32 {
+        self.t.resolve(j).unwrap_or(wide.border_row)
+    }
+
     /// [`Texture::row_piece`] for the column `i`: texels `(i, j0), …, (i, last)`.
     #[inline(always)]
     pub fn column_piece<P: Probe>(
@@ -288,6 +371,20 @@ pub struct Window<'a> {
 }
 
 impl<'a> Window<'a> {
+    /// The window's rectangle and where it lies in the image, for walks that index it
+    /// themselves (SIMD loads of several texels at once); reports nothing.
+    #[inline(always)]
+    pub(crate) fn raw(&self) -> RawWindow<'a> {
+        RawWindow {
+            texels: self.texels,
+            origin: self.origin,
+            stride: self.width,
+            i0: self.i0,
+            i1: self.i0 + self.columns as i32,
+            j0: self.j0,
+        }
+    }
+
     /// Row `j`'s texels `i0..=i1`, clipped to the window (empty outside it); reports the
     /// texels returned as reads.
     #[inline(always)]
@@ -319,6 +416,38 @@ impl<'a> Window<'a> {
         let start = self.origin + y0 as usize * self.width + x as usize;
         Strided { texels: &self.texels[start..start + (n - 1) * self.width + 1], stride: self.width, len: n }
     }
+}
+
+/// A texture's rows widened by an apron on either side ([`Texture::wide_rows`]): texel
+/// `(i, row)` for `i ∈ [−apron, span + apron)` is `texels[row · stride + (i + apron)]`.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct WideRows {
+    pub texels: Vec<Rgba>,
+    pub stride: usize,
+    pub apron: i32,
+    /// One period along `s` (the width, twice it for mirror).
+    pub span: i32,
+    /// The row index of the border row (the texture's height).
+    pub border_row: u32,
+}
+
+impl WideRows {
+    /// Bytes held.
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.texels.len() * std::mem::size_of::<Rgba>()
+    }
+}
+
+/// A [`Window`] as indices: texel `(i, j)` of its rectangle `i0..=i1 × j0..=j1` is
+/// `texels[origin + (j − j0)·stride + (i − i0)]`, and every such index is in bounds.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RawWindow<'a> {
+    pub texels: &'a [Rgba],
+    pub origin: usize,
+    pub stride: usize,
+    pub i0: i32,
+    pub i1: i32,
+    pub j0: i32,
 }
 
 /// Texels `k·stride` of a slice, `k < len`: one column of the image ([`Texture::column_slice`]).
@@ -667,4 +796,34 @@ mod tests {
 
     /// A probe that ignores everything (the crate's `NoProbe`, named locally for clarity).
     use crate::probe::NoProbe as NoCount;
+
+    /// `row_run` and `wide_rows` give the texels `fetch` gives, for every pair of wrap modes,
+    /// across edges and periods and far outside the image.
+    #[test]
+    fn row_runs_and_wide_rows_are_the_fetched_texels() {
+        let image = Image::from_fn(5, 3, |i, j| Rgba::new(i as f32, j as f32, 0.0, 1.0)).unwrap();
+        for s in Wrap::ALL {
+            for t in Wrap::ALL {
+                let wrap = WrapMode { s, t, border: Rgba::splat(-1.0) };
+                let texture = Texture::new(image.clone(), wrap);
+                let fetched = |i: i32, j: i32| texture.fetch(i, j, &mut crate::probe::NoProbe);
+                let mut buffer = [MaybeUninit::uninit(); 32];
+                for j in [-40, -7, -1, 0, 1, 2, 3, 4, 9, 1000] {
+                    for i0 in (-60..60).chain([-100_000, 100_000]) {
+                        for n in [1, 4, 8, 32] {
+                            let run = texture.row_run(i0, j, &mut buffer[..n]);
+                            let want: Vec<Rgba> = (0..n as i32).map(|k| fetched(i0 + k, j)).collect();
+                            assert_eq!(run, &want[..], "{s}/{t} ({i0}, {j}) × {n}");
+                        }
+                    }
+                    let wide = texture.wide_rows(8);
+                    let row = texture.wide_row(&wide, j) as usize;
+                    for i in -8..wide.span + 8 {
+                        let got = wide.texels[row * wide.stride + (i + 8) as usize];
+                        assert_eq!(got, fetched(i, j), "{s}/{t} wide ({i}, {j})");
+                    }
+                }
+            }
+        }
+    }
 }

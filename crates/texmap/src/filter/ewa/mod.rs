@@ -182,7 +182,13 @@ impl Ewa {
                 ),
             ));
         }
-        Ok(Self { levels: EwaLevels::new(pyramid, 1.0), weights, max_texels, passes, options: *options })
+        Ok(Self {
+            levels: EwaLevels::new(pyramid, 1.0).with_wide_rows(),
+            weights,
+            max_texels,
+            passes,
+            options: *options,
+        })
     }
 
     /// The bound `K` on the overshoot: every output channel lies within `[lo − K(hi − lo),
@@ -206,9 +212,10 @@ impl Ewa {
         self.levels.pyramid()
     }
 
-    /// Bytes of the structure read: the pyramid (4/3 of the texture), which the budget needs.
+    /// Bytes of the structure read: the pyramid (4/3 of the texture), which the budget needs, and
+    /// the small levels' widened rows.
     pub fn structure_bytes(&self) -> usize {
-        self.levels.pyramid().memory_bytes()
+        self.levels.pyramid().memory_bytes() + self.levels.wide_bytes()
     }
 
     /// The ellipse of level-0 ellipse `e` on level `l`, with the reconstruction term.
@@ -262,6 +269,6 @@ impl Filter for Ewa {
         let (u, v) = self.levels.to_level(l, u, v);
         let (uc, vc) = (u - 0.5, v - 0.5);
         let texture = self.levels.level(l);
-        filtered(texture, &self.weights, &m, uc, vc, probe)
+        filtered(texture, &self.weights, &m, uc, vc, 0.0, self.levels.wide(l), probe)
     }
 }

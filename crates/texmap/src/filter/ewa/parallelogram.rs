@@ -1,13 +1,17 @@
 //! EWA's parallelogram walk ([`super::sum`]): lines of the fixed width of the ellipse's widest
-//! chord, so no line needs a square root, read four texels at a time (eight in AVX2).
+//! chord, so no line needs a square root, read four texels at a time (eight in AVX2); and the
+//! row walk in AVX2, lines set up four at a time and read straight from memory.
 
 use glam::Vec4;
 
 use crate::filter::ewa::line::{Columns, Lines, Pieces, Rows, Run, Span, WindowColumns, WindowRows};
 use crate::filter::ewa::sum::{first_inside, floor_i32, last_inside};
-use crate::filter::ewa::weights::Profile;
+use crate::filter::ewa::weights::{Profile, Short};
 use crate::probe::Probe;
-use crate::texture::Texture;
+use crate::texture::{Texture, WideRows};
+
+/// The longest line (texels, SIMD lanes included) [`Parallelogram::rows`] reads.
+const RUN_TEXELS: usize = 32;
 
 /// The parallelogram walk of [`filtered`](super::sum::filtered): lines along `x` (centre `xc`)
 /// stacked along `y` (centre `yc`) for the ellipse `[[mxx, mxy], [mxy, myy]]` in `(x, y)`, each
@@ -23,9 +27,11 @@ pub(super) struct Parallelogram {
     /// `1/myy` and `2 myy/det` (`s = 2Q − 1 = a2 t² + 2V²/myy − 1`).
     pub inv_myy: f64,
     pub a2: f32,
-    /// At most this many texels: the lines times `⌊2h⌋ + 1` (the integers in a closed interval
+    /// At most this many texels: the lines times `width` (the integers in a closed interval
     /// of length `2h`, with a margin for the ends' rounding). NaN for a NaN ellipse.
     pub reads: f64,
+    /// `⌊2h⌋ + 1`, the most texels of one line (0 for a NaN ellipse).
+    pub width: i32,
 }
 
 impl Parallelogram {
@@ -37,6 +43,7 @@ impl Parallelogram {
         let half_chord = (det * inv_myy).sqrt();
         let (y0, y1) = (first_inside(yc - hy), last_inside(yc + hy));
         let lines = f64::from((y1 - y0).max(-1) + 1);
+        let width = floor_i32(2.0 * half_chord + 1e-6) + 1;
         Self {
             xc,
             yc,
@@ -46,7 +53,8 @@ impl Parallelogram {
             half_chord,
             inv_myy,
             a2: (2.0 * myy / det) as f32,
-            reads: lines * (f64::from(floor_i32(2.0 * half_chord + 1e-6)) + 1.0),
+            reads: lines * f64::from(width),
+            width,
         }
     }
 
@@ -87,6 +95,62 @@ impl Parallelogram {
                 None => self.fast(Columns(texture), weights, probe),
             },
         }
+    }
+
+    /// The walk along rows (`self` built with `x = u`) in AVX2 and FMA ([`avx2::rows`]), where
+    /// the CPU has them and a line, widened to whole SIMD lanes, is at most [`RUN_TEXELS`] texels
+    /// long: `(Σ w·T, Σ w)` in f32, reporting [`Self::reads`] texels (lanes past a line's `width`
+    /// are read with weight 0 and not counted); `None` otherwise, having read nothing.
+    ///
+    /// Lines are read straight from the level when the walk lies inside it (a window), and
+    /// otherwise as runs of it with the wrap modes applied ([`Texture::row_run`]).
+    #[inline(always)]
+    pub(super) fn rows<P: Probe>(
+        &self,
+        texture: &Texture,
+        wide: Option<&WideRows>,
+        poly: &Short,
+        probe: &mut P,
+    ) -> Option<(Vec4, f32)> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !avx2::available() || self.y1 < self.y0 || self.width > RUN_TEXELS as i32 {
+                return None;
+            }
+            // Two lines of four lanes per 256-bit weight vector, or whole eight-lane chunks.
+            let lanes = if self.width <= 4 { 4 } else { (self.width + 7) & !7 };
+            let reads = self.reads as u32;
+            probe.texel_reads(reads);
+            probe.multiplies(reads);
+            // A line's first texel moves monotonically with y: the window spans the first and
+            // last lines' lanes, with a texel of margin on either side.
+            let (a, b) = (self.first(self.y0), self.first(self.y1));
+            // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, at most
+            // `RUN_TEXELS`.
+            let (x0, x1) = (a.min(b) - 1, a.max(b) + lanes);
+            if let Some(window) = texture.window(x0, x1, self.y0, self.y1) {
+                return Some(unsafe {
+                    avx2::rows(self, &mut avx2::InWindow::new(window.raw(), lanes), lanes, poly)
+                });
+            }
+            if let Some(wide) = wide.filter(|w| x0 >= -w.apron && x1 < w.span + w.apron) {
+                return Some(unsafe {
+                    avx2::rows(self, &mut avx2::Wide::new(texture, wide, lanes), lanes, poly)
+                });
+            }
+            Some(unsafe { avx2::rows(self, &mut avx2::Runs::new(texture, lanes), lanes, poly) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (texture, wide, poly, probe);
+            None
+        }
+    }
+
+    /// Line `y`'s first texel, `⌈U* − h⌉` (as [`first_inside`]).
+    #[inline(always)]
+    fn first(&self, y: i32) -> i32 {
+        first_inside(self.xc + self.slope * (f64::from(y) - self.yc) - self.half_chord)
     }
 
     /// The walk in AVX2 and FMA where the CPU has them and the weights are a short polynomial,
@@ -140,13 +204,293 @@ mod avx2 {
 
     use super::Parallelogram;
     use crate::filter::ewa::line::{Line, Pieces, Run, Span};
+    use std::mem::MaybeUninit;
+
+    use super::RUN_TEXELS;
+    use crate::filter::ewa::sum::MAGIC64;
     use crate::filter::ewa::weights::Short;
     use crate::probe::Probe;
+    use crate::texture::{RawWindow, Rgba, Texture, WideRows};
 
     /// True when the CPU has AVX2 and FMA (detected once; std caches the answer).
     #[inline(always)]
     pub(super) fn available() -> bool {
         is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+    }
+
+    /// The weights `W(s)` of eight texels at offsets `t` from their lines' centres, `s = a2·t² + k2`
+    /// (`2Q − 1`): one Horner evaluation of `E(s²) + s·O(s²)`, 0 where `Q ≥ 1`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn weights(e: &[__m256; 4], o: &[__m256; 4], a2: __m256, t: __m256, k2: __m256) -> __m256 {
+        let s = _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2);
+        let s2 = _mm256_mul_ps(s, s);
+        let ev = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(e[3], s2, e[2]), s2, e[1]), s2, e[0]);
+        let od = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(o[3], s2, o[2]), s2, o[1]), s2, o[0]);
+        let inside = _mm256_cmp_ps::<_CMP_LT_OQ>(s, _mm256_set1_ps(1.0));
+        _mm256_and_ps(_mm256_fmadd_ps(s, od, ev), inside)
+    }
+
+    /// Where [`rows`] reads its lines: `lanes` texels from `(x0, y)`, as f32s.
+    pub(super) trait Source {
+        /// The range `x0` is clamped to before [`Source::line`].
+        fn bounds(&self) -> (i32, i32);
+
+        /// Line `y`'s texels from `x0`. `slot` (0 to 3) tells the lines in use at once apart.
+        ///
+        /// # Safety
+        /// `y` is one of the walk's lines and `x0` within [`Source::bounds`]; the pointer is
+        /// read for `lanes` texels at most, before the next call with the same `slot`.
+        unsafe fn line(&mut self, x0: i32, y: i32, slot: usize) -> *const f32;
+
+        /// Lines `y..y + 4` from their first texels `x0` (in slots 0 to 3); those past the
+        /// walk's last line (`rest` lines are left, `rest ≥ 1`) read the last one again.
+        ///
+        /// # Safety
+        /// As [`Source::line`] for each line read.
+        #[inline(always)]
+        unsafe fn lines(&mut self, x0: __m128i, y: i32, rest: i32) -> [*const f32; 4] {
+            let mut first = [0i32; 4];
+            // SAFETY: `first` holds four i32s.
+            unsafe { _mm_storeu_si128(first.as_mut_ptr().cast(), x0) };
+            // SAFETY (each): the caller's promise.
+            let p0 = unsafe { self.line(first[0], y, 0) };
+            let p1 = if rest > 1 { unsafe { self.line(first[1], y + 1, 1) } } else { p0 };
+            let p2 = if rest > 2 { unsafe { self.line(first[2], y + 2, 2) } } else { p1 };
+            let p3 = if rest > 3 { unsafe { self.line(first[3], y + 3, 3) } } else { p2 };
+            [p0, p1, p2, p3]
+        }
+    }
+
+    /// Lines inside a window of the level: pointers into it.
+    pub(super) struct InWindow<'a> {
+        window: RawWindow<'a>,
+        lanes: i32,
+        /// `k · stride` for `k = 0..4`.
+        strides: __m128i,
+    }
+
+    impl<'a> InWindow<'a> {
+        /// # Safety
+        /// `window` is at least `lanes + 1` texels wide and spans the walk's lines; the CPU has
+        /// AVX2.
+        #[inline(always)]
+        pub(super) unsafe fn new(window: RawWindow<'a>, lanes: i32) -> Self {
+            let stride = window.stride as i32;
+            Self { window, lanes, strides: _mm_setr_epi32(0, stride, 2 * stride, 3 * stride) }
+        }
+    }
+
+    impl Source for InWindow<'_> {
+        /// First texels that keep a line's lanes inside the window. The window has a texel of
+        /// margin on either side, so the clamp never moves a line; it keeps every load in bounds
+        /// whatever the rounding.
+        #[inline(always)]
+        fn bounds(&self) -> (i32, i32) {
+            (self.window.i0, self.window.i1 - self.lanes + 1)
+        }
+
+        #[inline(always)]
+        unsafe fn line(&mut self, x0: i32, y: i32, _slot: usize) -> *const f32 {
+            let w = &self.window;
+            let offset = w.origin + (y - w.j0) as usize * w.stride + (x0 - w.i0) as usize;
+            // SAFETY: `(x0, y)` and the `lanes − 1` texels after it are inside the window.
+            unsafe { w.texels.as_ptr().add(offset) }.cast::<f32>()
+        }
+
+        /// The four offsets in i32 lanes (an image holds at most 2^28 texels), then bytes.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        unsafe fn lines(&mut self, x0: __m128i, y: i32, rest: i32) -> [*const f32; 4] {
+            let w = &self.window;
+            let row = (w.origin + (y - w.j0) as usize * w.stride) as i32 - w.i0;
+            let down = _mm_min_epi32(self.strides, _mm_set1_epi32((rest - 1) * w.stride as i32));
+            let offsets = _mm_add_epi32(_mm_add_epi32(_mm_set1_epi32(row), down), x0);
+            let bytes = _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(offsets));
+            let pointers = _mm256_add_epi64(bytes, _mm256_set1_epi64x(w.texels.as_ptr() as i64));
+            let mut p = [std::ptr::null::<f32>(); 4];
+            // SAFETY: four pointers' room; each is `(x0, y + k)`'s texel (`k` capped at the last
+            // line), inside the window with the `lanes − 1` after it.
+            unsafe { _mm256_storeu_si256(p.as_mut_ptr().cast(), pointers) };
+            p
+        }
+    }
+
+    /// Lines of a small level's widened rows ([`Texture::wide_rows`]): pointers into them.
+    pub(super) struct Wide<'a> {
+        texture: &'a Texture,
+        wide: &'a WideRows,
+        lanes: i32,
+    }
+
+    impl<'a> Wide<'a> {
+        pub(super) fn new(texture: &'a Texture, wide: &'a WideRows, lanes: i32) -> Self {
+            Self { texture, wide, lanes }
+        }
+    }
+
+    impl Source for Wide<'_> {
+        /// First texels that keep a line's lanes inside the widened rows (the caller checked
+        /// the walk lies within them, with a margin, so the clamp moves no line).
+        #[inline(always)]
+        fn bounds(&self) -> (i32, i32) {
+            (-self.wide.apron, self.wide.span + self.wide.apron - self.lanes)
+        }
+
+        #[inline(always)]
+        unsafe fn line(&mut self, x0: i32, y: i32, _slot: usize) -> *const f32 {
+            let row = self.texture.wide_row(self.wide, y) as usize;
+            let offset = row * self.wide.stride + (x0 + self.wide.apron) as usize;
+            // SAFETY: `x0` within the bounds, so the `lanes` texels from it lie in the row.
+            unsafe { self.wide.texels.as_ptr().add(offset) }.cast::<f32>()
+        }
+    }
+
+    /// Lines anywhere: runs of the level with the wrap modes applied ([`Texture::row_run`]),
+    /// copied into a buffer where they leave it.
+    pub(super) struct Runs<'a> {
+        texture: &'a Texture,
+        lanes: usize,
+        buffers: [[MaybeUninit<Rgba>; RUN_TEXELS]; 4],
+    }
+
+    impl<'a> Runs<'a> {
+        /// # Safety
+        /// `lanes ≤ RUN_TEXELS`.
+        pub(super) unsafe fn new(texture: &'a Texture, lanes: i32) -> Self {
+            Self { texture, lanes: lanes as usize, buffers: [[MaybeUninit::uninit(); RUN_TEXELS]; 4] }
+        }
+    }
+
+    impl Source for Runs<'_> {
+        /// Far enough that `x0 + lanes` does not overflow.
+        #[inline(always)]
+        fn bounds(&self) -> (i32, i32) {
+            (-(1 << 30), 1 << 30)
+        }
+
+        #[inline(always)]
+        unsafe fn line(&mut self, x0: i32, y: i32, slot: usize) -> *const f32 {
+            // SAFETY: `slot < 4` and `lanes ≤ RUN_TEXELS` (the constructor's promise).
+            let buffer = unsafe { self.buffers.get_unchecked_mut(slot).get_unchecked_mut(..self.lanes) };
+            self.texture.row_run(x0, y, buffer).as_ptr().cast::<f32>()
+        }
+    }
+
+    /// [`Parallelogram::walk`] along rows, for a non-negative short polynomial: `(Σ w·T, Σ w)`
+    /// in f32, reporting nothing (the caller reports the reads).
+    ///
+    /// Lines are set up four at a time in f64 lanes (their first texel `x0`, `t0 = x0 − U*`
+    /// and `k2 = 2V²/myy − 1`, as [`Parallelogram::line`] computes them). Each line is read from
+    /// `x0` as `lanes` texels ([`Source`]), two texels per 256-bit load, each pair times its
+    /// weights (broadcast within each half by one permute) into one of four accumulators.
+    /// Lanes past the line's span are outside the ellipse (`t > h`, so `Q > 1`) and weigh 0.
+    /// With `lanes = 4` two lines share one weight evaluation (lines past the last one read it
+    /// again at `k2 = ∞`, weight 0); otherwise each line is `lanes / 8` chunks of eight.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, and `source` gives that many
+    /// texels a line.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn rows<S: Source>(
+        walk: &Parallelogram,
+        source: &mut S,
+        lanes: i32,
+        poly: &Short,
+    ) -> (Vec4, f32) {
+        let (even, odd) = poly.coefficients();
+        let e = even.map(|c| _mm256_set1_ps(c));
+        let o = odd.map(|c| _mm256_set1_ps(c));
+        let a2 = _mm256_set1_ps(walk.a2);
+        // Opaque to the optimiser, which would otherwise split each one-instruction permute
+        // into two shuffles.
+        let pick = std::hint::black_box([
+            _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1),
+            _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3),
+            _mm256_setr_epi32(4, 4, 4, 4, 5, 5, 5, 5),
+            _mm256_setr_epi32(6, 6, 6, 6, 7, 7, 7, 7),
+        ]);
+        let (xc, yc) = (_mm256_set1_pd(walk.xc), _mm256_set1_pd(walk.yc));
+        let (slope, h) = (_mm256_set1_pd(walk.slope), _mm256_set1_pd(walk.half_chord));
+        let inv_myy = _mm256_set1_pd(walk.inv_myy);
+        let (half, one, magic) = (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0), _mm256_set1_pd(MAGIC64));
+        let (lo, hi) = source.bounds();
+        let (lo, hi) = (_mm_set1_epi32(lo), _mm_set1_epi32(hi));
+        let low_halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+        let four = _mm_setr_epi32(0, 1, 2, 3);
+        let mut acc = [_mm256_setzero_ps(); 4];
+        let mut weight = _mm256_setzero_ps();
+        // Two texels per load, each pair weighted by lanes `2k` and `2k + 1` of `w`.
+        macro_rules! accumulate {
+            ($w:expr, $($k:literal: $p:expr),*) => {
+                $(
+                    let texels = _mm256_loadu_ps($p);
+                    acc[$k] = _mm256_fmadd_ps(texels, _mm256_permutevar8x32_ps($w, pick[$k]), acc[$k]);
+                )*
+            };
+        }
+        let mut y = walk.y0;
+        while y <= walk.y1 {
+            // Lines y to y + 3: V, U*, x0 = ⌈U* − h⌉ (ties up, as `first_inside`), t0 and k2.
+            let rest = walk.y1 - y + 1;
+            let dy = _mm256_sub_pd(_mm256_cvtepi32_pd(_mm_add_epi32(_mm_set1_epi32(y), four)), yc);
+            let centre = _mm256_add_pd(xc, _mm256_mul_pd(slope, dy));
+            let rounded = _mm256_add_pd(_mm256_add_pd(_mm256_sub_pd(centre, h), half), magic);
+            let x0 =
+                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(rounded), low_halves));
+            let x0 = _mm_min_epi32(_mm_max_epi32(x0, lo), hi);
+            let t0 = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), centre));
+            let dy2 = _mm256_mul_pd(_mm256_mul_pd(_mm256_add_pd(dy, dy), dy), inv_myy);
+            let mut k2 = _mm256_cvtpd_ps(_mm256_sub_pd(dy2, one));
+            if rest < 4 {
+                // Lines past y1 weigh nothing.
+                let past = _mm_castsi128_ps(_mm_cmpgt_epi32(four, _mm_set1_epi32(rest - 1)));
+                k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
+            }
+            // SAFETY: the lines are the walk's, `x0` clamped.
+            let p = unsafe { source.lines(x0, y, rest) };
+            if lanes == 4 {
+                let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 0.0, 1.0, 2.0, 3.0);
+                let (t0, k2) = (_mm256_castps128_ps256(t0), _mm256_castps128_ps256(k2));
+                for pair in 0..(rest.min(4) as usize).div_ceil(2) {
+                    let t = _mm256_add_ps(_mm256_permutevar8x32_ps(t0, pick[pair]), lane);
+                    let w = weights(&e, &o, a2, t, _mm256_permutevar8x32_ps(k2, pick[pair]));
+                    weight = _mm256_add_ps(weight, w);
+                    let (pa, pb) = (p[2 * pair], p[2 * pair + 1]);
+                    // SAFETY: within the lines' four texels.
+                    unsafe {
+                        accumulate!(w, 0: pa, 1: pa.add(8), 2: pb, 3: pb.add(8));
+                    }
+                }
+            } else {
+                let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+                let (mut starts, mut constants) = ([0f32; 4], [0f32; 4]);
+                // SAFETY: four f32s each.
+                unsafe {
+                    _mm_storeu_ps(starts.as_mut_ptr(), t0);
+                    _mm_storeu_ps(constants.as_mut_ptr(), k2);
+                }
+                for (k, &p) in p.iter().enumerate().take(rest.min(4) as usize) {
+                    let k2 = _mm256_set1_ps(constants[k]);
+                    let mut t = _mm256_add_ps(_mm256_set1_ps(starts[k]), lane);
+                    for chunk in 0..(lanes / 8) as usize {
+                        let w = weights(&e, &o, a2, t, k2);
+                        weight = _mm256_add_ps(weight, w);
+                        // SAFETY: within the line's texels.
+                        unsafe {
+                            let p = p.add(32 * chunk);
+                            accumulate!(w, 0: p, 1: p.add(8), 2: p.add(16), 3: p.add(24));
+                        }
+                        t = _mm256_add_ps(t, _mm256_set1_ps(8.0));
+                    }
+                }
+            }
+            y += 4;
+        }
+        let sum = _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3]));
+        let sum = _mm_add_ps(_mm256_castps256_ps128(sum), _mm256_extractf128_ps::<1>(sum));
+        let w4 = _mm_add_ps(_mm256_castps256_ps128(weight), _mm256_extractf128_ps::<1>(weight));
+        (Vec4::from(sum), Vec4::from(w4).element_sum())
     }
 
     /// [`Parallelogram::walk`] for a non-negative short polynomial: `(Σ w·T, Σ w)` in f32.
@@ -246,6 +590,15 @@ mod tests {
     use crate::texture::{Wrap, WrapMode};
     use crate::Image;
 
+    /// A seeded stream of numbers in `[0, 1)` (a 64-bit LCG's high bits).
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f64 / (1u64 << 24) as f64
+        }
+    }
+
     /// The eight-lane walk (AVX2 and FMA where the CPU has them; this machine's answer is
     /// printed), over the texture's pieces and over a window where the walk lies inside the
     /// level, gives the four-lane walk's sums within 1e-5 of the weight sum (FMA rounding in
@@ -255,11 +608,7 @@ mod tests {
     fn eight_lane_walk_equals_the_four_lane_walk() {
         #[cfg(target_arch = "x86_64")]
         eprintln!("AVX2 and FMA: {}", avx2::available());
-        let mut state = 11u64;
-        let mut next = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f64 / (1u64 << 24) as f64
-        };
+        let mut next = uniform(11);
         let image = Image::from_fn(37, 23, |i, j| {
             glam::Vec4::new((i * 7 % 11) as f32 / 11.0, (j % 5) as f32 / 5.0, 0.3, 1.0)
         })
@@ -323,5 +672,69 @@ mod tests {
             }
         }
         assert_eq!(cases, 3200);
+    }
+
+    /// The row walk ([`Parallelogram::rows`]: AVX2 and FMA where the CPU has them) gives the
+    /// four-lane walk's sums within 1e-5 of the weight sum and reports exactly `reads` texels,
+    /// for every wrap mode and ellipses inside the level, across its edges and repeat periods
+    /// and far outside it, through each of its sources: a window of the level, the widened
+    /// rows of a small level, and runs copied across the edge.
+    #[test]
+    fn row_walk_equals_the_four_lane_walk() {
+        let mut next = uniform(5);
+        let image = Image::from_fn(37, 23, |i, j| {
+            glam::Vec4::new((i * 7 % 11) as f32 / 11.0, (j % 5) as f32 / 5.0, ((i + j) % 3) as f32 / 3.0, 1.0)
+        })
+        .unwrap();
+        struct Rowwise<'a> {
+            walk: &'a Parallelogram,
+            texture: &'a Texture,
+            wide: Option<&'a crate::texture::WideRows>,
+        }
+        impl WithProfile for Rowwise<'_> {
+            type Output = (Option<(Vec4, f32, u64)>, (Vec4, f32));
+            fn run<W: Profile>(self, weights: &W) -> Self::Output {
+                let mut probe = CountingProbe::new();
+                let rows = weights
+                    .short()
+                    .and_then(|poly| self.walk.rows(self.texture, self.wide, poly, &mut probe))
+                    .map(|(s, w)| (s, w, probe.pending_texel_reads()));
+                let (s, w, _) = self.walk.walk(Rows(self.texture), weights, &mut CountingProbe::new());
+                (rows, (s, w))
+            }
+        }
+        let weights = Weights::new(Kernel::default());
+        let (mut walked, mut cases) = (0, 0);
+        for wrap in Wrap::ALL {
+            let texture = Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
+            let wide = texture.wide_rows(64);
+            for k in 0..600 {
+                let (a, b, angle) = (1.0 + 12.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
+                let (c, s) = (angle.cos(), angle.sin());
+                let (m00, m01, m11) =
+                    (a * a * c * c + b * b * s * s, (a * a - b * b) * c * s, a * a * s * s + b * b * c * c);
+                // Mostly near the level, some far outside it.
+                let far = if k % 10 == 0 { 300.0 } else { 1.0 };
+                let (uc, vc) = ((-20.0 + 77.0 * next()) * far, (-15.0 + 53.0 * next()) * far);
+                let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
+                for with_wide in [Some(&wide), None] {
+                    let (rows, (s4, w4)) =
+                        weights.with(Rowwise { walk: &walk, texture: &texture, wide: with_wide });
+                    cases += 1;
+                    let Some((s, w, reads)) = rows else { continue };
+                    walked += 1;
+                    let case = format!("{wrap} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
+                    assert_eq!(reads as f64, walk.reads, "{case}: reads");
+                    assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
+                    assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+                }
+            }
+        }
+        assert_eq!(cases, 4800);
+        #[cfg(target_arch = "x86_64")]
+        if avx2::available() {
+            // Every line fits the walk's 32 lanes here but the longest ones.
+            assert!(walked > 4000, "{walked} walks");
+        }
     }
 }

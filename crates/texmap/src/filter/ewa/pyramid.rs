@@ -14,7 +14,7 @@ use crate::kernel::Kernel;
 use crate::mapping::{Footprint, Mapping};
 use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVELS};
 use crate::probe::Probe;
-use crate::texture::{Rgba, Texture};
+use crate::texture::{Rgba, Texture, WideRows, Wrap};
 
 /// Options of [`EwaMip`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,7 +133,18 @@ pub(crate) struct EwaLevels {
     inverse_support2: f64,
     /// `4^(top + 1)`: minor axes² from here on are past the coarsest level.
     past_top_d2: f32,
+    /// The widened rows ([`Texture::wide_rows`]) of levels at most [`WIDE_SPAN`] texels wide,
+    /// where an ellipse near the horizon covers the level many times over.
+    wide: Vec<Option<WideRows>>,
 }
+
+/// Levels at most this wide along `s` (one period) get widened rows: for a square texture
+/// the seven smallest, about 22 000 texels in all.
+const WIDE_SPAN: u32 = 64;
+
+/// The widened rows' apron: the reach of an ellipse at the anisotropy clamp's default (16)
+/// along a line, with its SIMD lanes.
+const WIDE_APRON: u32 = 64;
 
 impl EwaLevels {
     /// The levels for ellipses whose semi-axes at the level read are at least a texel.
@@ -168,7 +179,29 @@ impl EwaLevels {
             support,
             inverse_support2: 1.0 / (support * support),
             past_top_d2: top_d2(top + 1),
+            wide: Vec::new(),
         }
+    }
+
+    /// With widened rows for the levels at most [`WIDE_SPAN`] texels wide (for the filters
+    /// that walk rows, `ewa` and `ewa-mip`).
+    pub(crate) fn with_wide_rows(mut self) -> Self {
+        let span = |l: &Texture| if l.wrap().s == Wrap::Mirror { 2 * l.width() } else { l.width() };
+        self.wide = (self.pyramid.levels().iter())
+            .map(|l| (span(l) <= WIDE_SPAN).then(|| l.wide_rows(WIDE_APRON)))
+            .collect();
+        self
+    }
+
+    /// Level `l`'s widened rows, where it has them.
+    #[inline(always)]
+    pub(crate) fn wide(&self, l: usize) -> Option<&WideRows> {
+        self.wide.get(l)?.as_ref()
+    }
+
+    /// Bytes of the widened rows.
+    pub(crate) fn wide_bytes(&self) -> usize {
+        self.wide.iter().flatten().map(WideRows::memory_bytes).sum()
     }
 
     pub(crate) fn pyramid(&self) -> &Arc<Pyramid> {
@@ -317,10 +350,11 @@ impl EwaLevels {
 /// 3. on levels `⌊λ⌋` and `⌊λ⌋ + 1`: scales the ellipse to the level ([`Pyramid::scale`],
 ///    exact for odd sizes), adds the identity (Heckbert's `+1`: a one-texel Gaussian
 ///    reconstruction, so semi-axes are at least a texel), and sums the texels under it line by
-///    line (rows, or columns for ellipses taller than wide; with polynomial weights each line
-///    spans the ellipse's widest chord, a parallelogram holding the ellipse with weight 0
-///    outside it and no per-line square root, eight texels at a time in AVX2 where the CPU
-///    has it; otherwise each line's exact span), weighted by
+///    line (with polynomial weights each line spans the ellipse's widest chord, a
+///    parallelogram holding the ellipse with weight 0 outside it and no per-line square root:
+///    rows set up four at a time and read two texels per 256-bit load in AVX2 where the CPU
+///    has it; otherwise rows, or columns for ellipses taller than wide, each line's exact
+///    span for other weights), weighted by
 ///    [`EwaMipOptions::kernel`] at `Q = dᵀ M⁻¹ d < 1` (a function of `Q`, no square root per
 ///    texel; within 2e-6 of the default Gaussian), normalized by the weight sum;
 /// 4. blends the two by `frac(λ)`. A level past the coarsest returns the coarsest (1×1) texel
@@ -341,16 +375,23 @@ impl EwaLevels {
 ///
 /// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
 /// coarse level half that; reads are bounded by [`EwaMip::max_texel_reads`] (436 for the default
-/// `N = 16`; the parallelogram is walked only when it reads no more than the exact spans'
-/// bound for its ellipse allows), about `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))`
-/// on exact spans, up to `4/π` times more on the parallelogram: proportional to the
-/// eccentricity, as the survey says (figure 5 at 1024×768: 49.2 reads a lookup on average, 389
-/// at most). One multiply per texel read, plus one per level and one for the blend.
+/// `N = 16`; the parallelogram is walked only when it reads no more than its level's share of
+/// that bound, `R(2N, 2)` or `R(N, 1)`, or the exact spans' bound for its ellipse), about
+/// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
+/// on the parallelogram: proportional to the eccentricity, as the survey says (figure 5 at
+/// 1024×768: 57.3 reads a lookup on average, 416 at most). One multiply per texel read, plus one
+/// per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
+/// by 64 texels of wrapped texels on either side (about 22 000 texels for a square texture,
+/// counted in [`EwaMip::structure_bytes`]), so walks near the horizon, which cover such a
+/// level many times over, read memory directly.
 #[derive(Clone, Debug)]
 pub struct EwaMip {
     levels: EwaLevels,
     weights: Weights,
     options: EwaMipOptions,
+    /// The read bounds of the fine and the coarse level of a pair, `R_s(2N, 2)` and
+    /// `R_s(N, 1)` ([`level_reads`]): a walk may read up to these.
+    caps: (f64, f64),
 }
 
 impl EwaMip {
@@ -386,7 +427,9 @@ impl EwaMip {
         options.check(&weights)?;
         let n = f64::from(options.max_anisotropy);
         let s = weights.support();
-        Ok(Self { levels: EwaLevels::with_support(pyramid, n, s), weights, options: *options })
+        let caps = (level_reads(2.0 * n, 2.0, s), level_reads(n, 1.0, s));
+        let levels = EwaLevels::with_support(pyramid, n, s).with_wide_rows();
+        Ok(Self { levels, weights, options: *options, caps })
     }
 
     /// The options the filter was built with.
@@ -399,9 +442,10 @@ impl EwaMip {
         self.levels.pyramid()
     }
 
-    /// Bytes of the structure read: the whole pyramid (4/3 of the texture).
+    /// Bytes of the structure read: the whole pyramid (4/3 of the texture) and the small
+    /// levels' widened rows.
     pub fn structure_bytes(&self) -> usize {
-        self.levels.pyramid().memory_bytes()
+        self.levels.pyramid().memory_bytes() + self.levels.wide_bytes()
     }
 
     /// The most texels one lookup reads with a non-negative kernel (the default Gaussian) and
@@ -457,7 +501,11 @@ impl EwaMip {
         let (u, v) = self.levels.to_level(l, p.u, p.v);
         let texture = self.levels.level(l);
         let (uc, vc) = (u - 0.5, v - 0.5);
-        filtered(texture, &self.weights, &m, uc, vc, probe)
+        let cap = match role {
+            Role::Fine => self.caps.0,
+            Role::Coarse => self.caps.1,
+        };
+        filtered(texture, &self.weights, &m, uc, vc, cap, self.levels.wide(l), probe)
     }
 }
 

@@ -10,7 +10,7 @@ use crate::filter::ewa::parallelogram::Parallelogram;
 use crate::filter::ewa::weights::{Profile, Weights, WithProfile, SEGMENT};
 use crate::filter::mip::{bilerp, bilinear_split};
 use crate::probe::Probe;
-use crate::texture::{Rgba, Texture};
+use crate::texture::{Rgba, Texture, WideRows};
 
 /// Texel-centre coordinates are clamped to `±2^29` before indexing. Periodic axes are reduced
 /// to one period first, so this only moves clamp and border axes; an ellipse evaluated here
@@ -21,7 +21,7 @@ const CENTRE_LIMIT: f64 = (1u64 << 29) as f64;
 
 /// `1.5·2^52`: `x + MAGIC64` rounds an f64 below `2^51` to an integer held in the low
 /// mantissa bits (no `cvttsd2si` and its saturation checks, no libm `floor`).
-const MAGIC64: f64 = 6_755_399_441_055_744.0;
+pub(super) const MAGIC64: f64 = 6_755_399_441_055_744.0;
 
 /// `x` rounded to the nearest integer (ties to even), for `|x| < 2^31`.
 #[inline(always)]
@@ -64,6 +64,13 @@ pub(crate) fn texel_bound(m: &Ellipse) -> f64 {
     std::f64::consts::PI * m.det().sqrt() + 2.0 * (hu + hv) + 1.0
 }
 
+/// `reads ≤ texel_bound(m)`, out of line: only walks past their level's cap ask.
+#[cold]
+#[inline(never)]
+fn within_bound(reads: f64, m: &Ellipse) -> bool {
+    reads <= texel_bound(m)
+}
+
 /// The most texels the parallelogram walk reads (more go the line walk): its f32 sums stay
 /// within about `2^-14` of the f64 ones.
 const PARALLELOGRAM_READS: f64 = 1024.0;
@@ -85,14 +92,19 @@ enum Sums {
 /// The EWA value over `texture` for an ellipse `m` (level texels², the reconstruction term
 /// `+s² I` already added, `s ≥ 1` [`Weights::support`], so `det m ≥ 1`) centred at `(uc, vc)`
 /// in texel-centre coordinates (texel `i`'s centre is at `uc = i`), weighted by `weights`.
+/// `cap` is the caller's read bound for this walk (0 for none but [`texel_bound`]'s).
 ///
 /// Two walks, the same weights `W(Q)` of the same texels up to f32 rounding:
-/// - **parallelogram**, for polynomial weights ([`Profile::BOX`]) when it reads at most as many
-///   texels as [`texel_bound`] allows (and at most [`PARALLELOGRAM_READS`]): lines along the
-///   longer bounding-box side, each over the fixed half-width `h = √(det/m11)` around its
-///   centre `U* = m01·V/m11` (the ellipse's widest chord, so the lines tile a parallelogram
-///   holding the ellipse), weight 0 where `Q ≥ 1`: no square root per line, and about `4/π`
-///   of the ellipse's texels read.
+/// - **parallelogram**, for polynomial weights ([`Profile::BOX`]) when it reads at most `cap`
+///   texels or as many as [`texel_bound`] allows (and at most [`PARALLELOGRAM_READS`]): lines
+///   each over the fixed half-width `h = √(det/m11)` around its centre `U* = m01·V/m11` (the
+///   ellipse's widest chord, so the lines tile a parallelogram holding the ellipse), weight 0
+///   where `Q ≥ 1`: no square root per line, and about `4/π` of the ellipse's texels read.
+///   For a short polynomial on a CPU with AVX2 and FMA the lines are rows of at most 32
+///   texels ([`Parallelogram::rows`]): read straight from the level where the walk lies
+///   inside it, from `wide` (a small level's widened rows, [`Texture::wide_rows`]) where it
+///   lies within their apron, copied across the edge otherwise. Else they run along the longer
+///   bounding-box side.
 /// - **lines** otherwise (large round ellipses, tables), along the longer bounding-box side
 ///   (rows when wider than tall, columns otherwise), so few lines pay the per-line set-up:
 ///   row `j` (offset `V = j − vc`) meets the ellipse `Q < 1` in the exact interval
@@ -115,12 +127,15 @@ enum Sums {
 /// combination, at most as many reads again (the bound's derivation is on
 /// [`crate::filter::ewa::weights::Lobes`]).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn filtered<P: Probe>(
     texture: &Texture,
     weights: &Weights,
     m: &Ellipse,
     uc: f64,
     vc: f64,
+    cap: f64,
+    wide: Option<&WideRows>,
     probe: &mut P,
 ) -> Rgba {
     struct Job<'a, 'p, P> {
@@ -140,7 +155,7 @@ pub(crate) fn filtered<P: Probe>(
             }
         }
     }
-    let lookup = Lookup { texture, m, uc, vc };
+    let lookup = Lookup { texture, m, uc, vc, cap, wide };
     weights.with(Job { lookup, weights, probe })
 }
 
@@ -150,25 +165,37 @@ struct Lookup<'a> {
     m: &'a Ellipse,
     uc: f64,
     vc: f64,
+    cap: f64,
+    wide: Option<&'a WideRows>,
 }
 
 /// [`filtered`] for one weight representation.
 #[inline(always)]
 fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe: &mut P) -> Sums {
-    let &Lookup { texture, m, uc, vc } = lookup;
-    let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
-    if !(hu < MAX_HALF_WIDTH && hv < MAX_HALF_WIDTH) {
+    let &Lookup { texture, m, uc, vc, cap, wide } = lookup;
+    if !(m.m00 < MAX_HALF_WIDTH * MAX_HALF_WIDTH && m.m11 < MAX_HALF_WIDTH * MAX_HALF_WIDTH) {
         return Sums::Lines(DVec4::ZERO, 0.0, 0.0);
     }
+    let (hu, hv) = (m.m00.sqrt(), m.m11.sqrt());
     let uc = uc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
     let vc = vc.clamp(-CENTRE_LIMIT, CENTRE_LIMIT);
     if W::BOX {
+        // The exact spans' bound only where the cap does not already allow the walk.
+        let allowed = |reads: f64| reads <= PARALLELOGRAM_READS && (reads <= cap || within_bound(reads, m));
+        if let Some(poly) = weights.short() {
+            let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv);
+            if allowed(walk.reads) {
+                if let Some((sum, weight)) = walk.rows(texture, wide, poly, probe) {
+                    return Sums::Box(sum, weight, 0.0);
+                }
+            }
+        }
         let walk = if m.m00 >= m.m11 {
             Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv)
         } else {
             Parallelogram::new(m.m11, m.m01, m.m00, vc, uc, hu)
         };
-        if walk.reads <= PARALLELOGRAM_READS && walk.reads <= texel_bound(m) {
+        if allowed(walk.reads) {
             let (sum, weight, magnitude) = walk.sums(texture, m.m00 >= m.m11, weights, probe);
             return Sums::Box(sum, weight, magnitude);
         }
@@ -289,8 +316,8 @@ fn normalize_signed<P: Probe>(sums: Sums, lookup: &Lookup<'_>, weights: &Weights
 fn cancelled<P: Probe>(lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) -> Rgba {
     match weights.fallback() {
         Some(gaussian) => {
-            let &Lookup { texture, m, uc, vc } = lookup;
-            filtered(texture, gaussian, m, uc, vc, probe)
+            let &Lookup { texture, m, uc, vc, cap, wide } = lookup;
+            filtered(texture, gaussian, m, uc, vc, cap, wide, probe)
         }
         None => bilinear_at(lookup.texture, lookup.uc, lookup.vc, probe),
     }
@@ -368,7 +395,7 @@ mod tests {
                 // Off the grid of rational offsets, so no texel lies on the rim (`Q = 1`), where
                 // the Gaussian's weight jumps from e^−2 to 0.
                 let (uc, vc) = (7.0 + (f64::from(a) + 0.371) / 40.0, 7.0 + (f64::from(b) + 0.613) / 40.0);
-                let out = filtered(&texture, &weights, &disc, uc, vc, &mut crate::probe::NoProbe);
+                let out = filtered(&texture, &weights, &disc, uc, vc, 0.0, None, &mut crate::probe::NoProbe);
                 let k = lobes.overshoot as f32;
                 assert!(
                     out.is_finite() && out.min_element() >= -k - 1e-4 && out.max_element() <= 1.0 + k + 1e-4
