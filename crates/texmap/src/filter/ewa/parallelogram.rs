@@ -30,7 +30,7 @@ pub(super) struct Parallelogram {
     /// At most this many texels: the lines times `width` (the integers in a closed interval
     /// of length `2h`, with a margin for the ends' rounding). NaN for a NaN ellipse.
     pub reads: f64,
-    /// `⌊2h⌋ + 1`, the most texels of one line (0 for a NaN ellipse).
+    /// `⌊2h⌋ + 1`, the most texels of one line (meaningless where `reads` is NaN).
     pub width: i32,
 }
 
