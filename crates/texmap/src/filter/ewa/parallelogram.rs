@@ -102,8 +102,10 @@ impl Parallelogram {
     /// long: `(Σ w·T, Σ w)` in f32, reporting [`Self::reads`] texels (lanes past a line's `width`
     /// are read with weight 0 and not counted); `None` otherwise, having read nothing.
     ///
-    /// Lines are read straight from the level when the walk lies inside it (a window), and
-    /// otherwise as runs of it with the wrap modes applied ([`Texture::row_run`]).
+    /// Lines are read straight from the level when the walk lies inside it (a window), from
+    /// `wide` (a small level's widened rows, [`Texture::wide_rows`]) when it lies within their
+    /// apron, and otherwise as runs of the level with the wrap modes applied
+    /// ([`Texture::row_run`]).
     #[inline(always)]
     pub(super) fn rows<P: Probe>(
         &self,
@@ -125,9 +127,9 @@ impl Parallelogram {
             // A line's first texel moves monotonically with y: the window spans the first and
             // last lines' lanes, with a texel of margin on either side.
             let (a, b) = (self.first(self.y0), self.first(self.y1));
-            // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, at most
-            // `RUN_TEXELS`.
             let (x0, x1) = (a.min(b) - 1, a.max(b) + lanes);
+            // SAFETY (all three): the CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, at
+            // most `RUN_TEXELS`; the window is `lanes + 2` texels wide at least.
             if let Some(window) = texture.window(x0, x1, self.y0, self.y1) {
                 return Some(unsafe {
                     avx2::rows(self, &mut avx2::InWindow::new(window.raw(), lanes), lanes, poly)
@@ -199,14 +201,12 @@ impl Parallelogram {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use std::arch::x86_64::*;
+    use std::mem::MaybeUninit;
 
     use glam::Vec4;
 
-    use super::Parallelogram;
+    use super::{Parallelogram, RUN_TEXELS};
     use crate::filter::ewa::line::{Line, Pieces, Run, Span};
-    use std::mem::MaybeUninit;
-
-    use super::RUN_TEXELS;
     use crate::filter::ewa::sum::MAGIC64;
     use crate::filter::ewa::weights::Short;
     use crate::probe::Probe;
