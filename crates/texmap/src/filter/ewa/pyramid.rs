@@ -146,6 +146,10 @@ const WIDE_SPAN: u32 = 64;
 /// along a line, with its SIMD lanes.
 const WIDE_APRON: u32 = 64;
 
+/// The most texels one level's widened rows may hold (1 MiB): a square level of
+/// [`WIDE_SPAN`] texels needs 12 480.
+const WIDE_TEXELS: u64 = 1 << 16;
+
 impl EwaLevels {
     /// The levels for ellipses whose semi-axes at the level read are at least a texel.
     pub(crate) fn new(pyramid: Arc<Pyramid>, max_anisotropy: f64) -> Self {
@@ -183,13 +187,17 @@ impl EwaLevels {
         }
     }
 
-    /// With widened rows for the levels at most [`WIDE_SPAN`] texels wide (for the filters
-    /// that walk rows, `ewa` and `ewa-mip`).
+    /// With widened rows for the levels at most [`WIDE_SPAN`] texels wide whose widened rows
+    /// hold at most [`WIDE_TEXELS`] texels (so a tall, narrow texture gets none for its large
+    /// levels), for the filters that walk rows, `ewa` and `ewa-mip`.
     pub(crate) fn with_wide_rows(mut self) -> Self {
         let span = |l: &Texture| if l.wrap().s == Wrap::Mirror { 2 * l.width() } else { l.width() };
-        self.wide = (self.pyramid.levels().iter())
-            .map(|l| (span(l) <= WIDE_SPAN).then(|| l.wide_rows(WIDE_APRON)))
-            .collect();
+        let fits = |l: &Texture| {
+            let texels = (u64::from(l.height()) + 1) * u64::from(span(l) + 2 * WIDE_APRON);
+            span(l) <= WIDE_SPAN && texels <= WIDE_TEXELS
+        };
+        self.wide =
+            (self.pyramid.levels().iter()).map(|l| fits(l).then(|| l.wide_rows(WIDE_APRON))).collect();
         self
     }
 
@@ -381,9 +389,9 @@ impl EwaLevels {
 /// on the parallelogram: proportional to the eccentricity, as the survey says (figure 5 at
 /// 1024×768: 57.3 reads a lookup on average, 416 at most). One multiply per texel read, plus one
 /// per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
-/// by 64 texels of wrapped texels on either side (about 22 000 texels for a square texture,
-/// counted in [`EwaMip::structure_bytes`]), so walks near the horizon, which cover such a
-/// level many times over, read memory directly.
+/// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
+/// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
+/// horizon, which cover such a level many times over, read memory directly.
 #[derive(Clone, Debug)]
 pub struct EwaMip {
     levels: EwaLevels,
@@ -555,6 +563,29 @@ mod tests {
         assert_eq!(EwaMip::max_texel_reads(16.0), 436);
         assert_eq!(EwaMip::max_texel_reads(8.0), 221);
         assert_eq!(EwaMip::max_texel_reads(1.0), 40);
+    }
+
+    /// Widened rows: every level at most 64 texels wide of a square texture, in
+    /// `structure_bytes`; none for the levels of a tall, narrow texture that would hold more
+    /// than `WIDE_TEXELS`.
+    #[test]
+    fn small_levels_and_only_they_get_widened_rows() {
+        let square = Texture::new(crate::Image::new(256, 256, Rgba::ONE).unwrap(), Default::default());
+        let filter = EwaMip::new(&square, &EwaMipOptions::default()).unwrap();
+        let levels = &filter.levels;
+        for l in 0..=levels.top() {
+            assert_eq!(levels.wide(l).is_some(), levels.level(l).width() <= WIDE_SPAN, "level {l}");
+        }
+        assert_eq!(filter.structure_bytes(), filter.pyramid().memory_bytes() + levels.wide_bytes());
+        let tall = Texture::new(crate::Image::new(64, 4096, Rgba::ONE).unwrap(), Default::default());
+        let filter = EwaMip::new(&tall, &EwaMipOptions::default()).unwrap();
+        let levels = &filter.levels;
+        assert!(levels.wide(0).is_none() && levels.wide(levels.top()).is_some());
+        for l in 0..=levels.top() {
+            if let Some(wide) = levels.wide(l) {
+                assert!(wide.texels.len() as u64 <= WIDE_TEXELS, "level {l}");
+            }
+        }
     }
 
     #[test]
