@@ -9,7 +9,7 @@ pub use self::wrap::{Wrap, WrapMode};
 
 use std::mem::MaybeUninit;
 
-use crate::probe::Probe;
+use crate::probe::{NoProbe, Probe};
 
 /// An [`Image`] with its wrap modes: what the filters sample.
 ///
@@ -176,48 +176,32 @@ impl Texture {
     /// Reports nothing (for walks that report their reads in bulk).
     #[inline(always)]
     pub(crate) fn row_run<'a>(&'a self, i0: i32, j: i32, buffer: &'a mut [MaybeUninit<Rgba>]) -> &'a [Rgba] {
-        let n = buffer.len();
-        let w = self.image.width() as usize;
-        let row = self.t.resolve(j).map(|row| &self.image.texels()[row as usize * w..][..w]);
-        if let Some(texels) = row {
-            let r = self.s.reduce(i0);
-            if r >= 0 && r as usize + n <= w {
-                return &texels[r as usize..r as usize + n];
-            }
+        let last = i0.saturating_add(buffer.len() as i32 - 1);
+        match self.row_piece(i0, last, j, &mut NoProbe) {
+            Some((piece, end)) if end == last => piece,
+            _ => self.row_run_copied(i0, j, buffer),
         }
-        self.row_run_copied(i0, row, buffer)
     }
 
-    /// [`Texture::row_run`] where the run leaves the image's row `row` (`None`: outside a
-    /// border axis): written into `buffer`.
+    /// [`Texture::row_run`] where the run leaves the image's row: written into `buffer`, in
+    /// the pieces [`Texture::row_piece`] gives, texel by texel through [`Texture::fetch`]
+    /// where none starts.
     #[inline(never)]
-    fn row_run_copied<'a>(
-        &'a self,
-        i0: i32,
-        row: Option<&'a [Rgba]>,
-        buffer: &'a mut [MaybeUninit<Rgba>],
-    ) -> &'a [Rgba] {
+    fn row_run_copied<'a>(&'a self, i0: i32, j: i32, buffer: &'a mut [MaybeUninit<Rgba>]) -> &'a [Rgba] {
         let n = buffer.len();
-        let w = self.image.width() as usize;
+        let last = i0.saturating_add(n as i32 - 1);
         let mut k = 0;
         while k < n {
             let i = i0.saturating_add(k as i32);
-            let r = self.s.reduce(i);
-            match row {
-                // A run along the image's row: texels `r, r + 1, …` up to its end.
-                Some(texels) if r >= 0 && (r as usize) < w => {
-                    let run = (n - k).min(w - r as usize);
-                    for (slot, &texel) in buffer[k..k + run].iter_mut().zip(&texels[r as usize..]) {
+            match self.row_piece(i, last, j, &mut NoProbe) {
+                Some((piece, _)) => {
+                    for (slot, &texel) in buffer[k..].iter_mut().zip(piece) {
                         slot.write(texel);
                     }
-                    k += run;
+                    k += piece.len();
                 }
-                _ => {
-                    let texel = match (self.s.resolve(i), row) {
-                        (Some(c), Some(texels)) => texels[c as usize],
-                        _ => self.wrap.border,
-                    };
-                    buffer[k].write(texel);
+                None => {
+                    buffer[k].write(self.fetch(i, j, &mut NoProbe));
                     k += 1;
                 }
             }
@@ -232,15 +216,21 @@ impl Texture {
     /// straight from memory instead of copying each line across the edge. Meant for small
     /// levels: it holds `(height + 1) · (P + 2·apron)` texels.
     pub(crate) fn wide_rows(&self, apron: u32) -> WideRows {
-        let span = self.s.period.max(self.image.width());
+        let span = self.s_span();
         let stride = (span + 2 * apron) as usize;
         let a = apron as i32;
         let mut texels = Vec::with_capacity(stride * (self.image.height() as usize + 1));
         for j in 0..self.image.height() as i32 {
-            texels.extend((-a..span as i32 + a).map(|i| self.fetch(i, j, &mut crate::probe::NoProbe)));
+            texels.extend((-a..span as i32 + a).map(|i| self.fetch(i, j, &mut NoProbe)));
         }
         texels.resize(texels.len() + stride, self.wrap.border);
         WideRows { texels, stride, apron: a, span: span as i32, border_row: self.image.height() }
+    }
+
+    /// One period along `s`: the width, twice it for mirror (the width for clamp and border).
+    #[inline]
+    pub(crate) fn s_span(&self) -> u32 {
+        self.s.period.max(self.image.width())
     }
 
     /// Line `j`'s row of `wide` ([`Texture::wide_rows`]): its image row with the wrap modes
@@ -806,7 +796,7 @@ mod tests {
             for t in Wrap::ALL {
                 let wrap = WrapMode { s, t, border: Rgba::splat(-1.0) };
                 let texture = Texture::new(image.clone(), wrap);
-                let fetched = |i: i32, j: i32| texture.fetch(i, j, &mut crate::probe::NoProbe);
+                let fetched = |i: i32, j: i32| texture.fetch(i, j, &mut NoCount);
                 let mut buffer = [MaybeUninit::uninit(); 32];
                 for j in [-40, -7, -1, 0, 1, 2, 3, 4, 9, 1000] {
                     for i0 in (-60..60).chain([-100_000, 100_000]) {

@@ -14,7 +14,7 @@ use crate::kernel::Kernel;
 use crate::mapping::{Footprint, Mapping};
 use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVELS};
 use crate::probe::Probe;
-use crate::texture::{Rgba, Texture, WideRows, Wrap};
+use crate::texture::{Rgba, Texture, WideRows};
 
 /// Options of [`EwaMip`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -191,10 +191,9 @@ impl EwaLevels {
     /// hold at most [`WIDE_TEXELS`] texels (so a tall, narrow texture gets none for its large
     /// levels), for the filters that walk rows, `ewa` and `ewa-mip`.
     pub(crate) fn with_wide_rows(mut self) -> Self {
-        let span = |l: &Texture| if l.wrap().s == Wrap::Mirror { 2 * l.width() } else { l.width() };
         let fits = |l: &Texture| {
-            let texels = (u64::from(l.height()) + 1) * u64::from(span(l) + 2 * WIDE_APRON);
-            span(l) <= WIDE_SPAN && texels <= WIDE_TEXELS
+            let texels = (u64::from(l.height()) + 1) * u64::from(l.s_span() + 2 * WIDE_APRON);
+            l.s_span() <= WIDE_SPAN && texels <= WIDE_TEXELS
         };
         self.wide =
             (self.pyramid.levels().iter()).map(|l| fits(l).then(|| l.wide_rows(WIDE_APRON))).collect();

@@ -182,18 +182,21 @@ fn accumulate_with<P: Probe, W: Profile>(lookup: &Lookup<'_>, weights: &W, probe
     if W::BOX {
         // The exact spans' bound only where the cap does not already allow the walk.
         let allowed = |reads: f64| reads <= PARALLELOGRAM_READS && (reads <= cap || within_bound(reads, m));
+        let along_rows = || Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv);
+        // The walk along rows, kept for the lines below when the row walk does not take it.
+        let mut rows = None;
         if let Some(poly) = weights.short() {
-            let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv);
+            let walk = along_rows();
             if allowed(walk.reads) {
                 if let Some((sum, weight)) = walk.rows(texture, wide, poly, probe) {
                     return Sums::Box(sum, weight, 0.0);
                 }
             }
+            rows = Some(walk);
         }
-        let walk = if m.m00 >= m.m11 {
-            Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, hv)
-        } else {
-            Parallelogram::new(m.m11, m.m01, m.m00, vc, uc, hu)
+        let walk = match m.m00 >= m.m11 {
+            true => rows.unwrap_or_else(along_rows),
+            false => Parallelogram::new(m.m11, m.m01, m.m00, vc, uc, hu),
         };
         if allowed(walk.reads) {
             let (sum, weight, magnitude) = walk.sums(texture, m.m00 >= m.m11, weights, probe);
