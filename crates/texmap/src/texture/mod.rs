@@ -281,6 +281,20 @@ impl Texture {
         Some(Strided { texels: &self.image.texels()[start..start + (n - 1) * w + 1], stride: w, len: n })
     }
 
+    /// The rectangle of texels `i0..=i1 × j0..=j1` as a [`RawWindow`] when it lies inside the
+    /// image as given (no periodic axis moved: cheaper than [`Texture::window`] for callers
+    /// whose coordinates are already reduced to one period); `None` otherwise.
+    #[inline(always)]
+    pub(crate) fn raw_window(&self, i0: i32, i1: i32, j0: i32, j1: i32) -> Option<RawWindow<'_>> {
+        let (w, h) = (self.image.width() as i32, self.image.height() as i32);
+        if !(0 <= i0 && i0 <= i1 && i1 < w && 0 <= j0 && j0 <= j1 && j1 < h) {
+            return None;
+        }
+        let stride = w as usize;
+        let origin = j0 as usize * stride + i0 as usize;
+        Some(RawWindow { texels: self.image.texels(), origin, stride, i0, i1, j0 })
+    }
+
     /// The rectangle of texels `i0..=i1 × j0..=j1` as a [`Window`] when it lies inside the
     /// image as given or after moving periodic axes by whole periods (which reads the same
     /// texels); `None` otherwise (near a clamp, border or mirror edge, or across a period's end).

@@ -13,14 +13,20 @@
 //! (`weights.rs`, `Lobes`).
 //!
 //! Files: `sum.rs` (one level's weighted sum), `parallelogram.rs` (its walk for polynomial
-//! weights, with the AVX2 loop), `line.rs` (how a line is read and summed), `weights.rs` (the
+//! weights, with the AVX2 loop), `block.rs` (the AVX2 sum of a narrow ellipse over its bounding
+//! box's columns, on [`EwaMip`]'s fast path), `line.rs` (how a line is read and summed), `weights.rs` (the
 //! weight function), `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
 
+#[cfg(target_arch = "x86_64")]
+mod block;
 mod line;
 mod parallelogram;
 mod pyramid;
 mod sum;
 mod weights;
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use parallelogram::avx2_available;
 
 pub(crate) use self::pyramid::{check_max_anisotropy, EwaLevels, LevelPair, Plan, Role};
 pub use self::pyramid::{EwaMip, EwaMipOptions};

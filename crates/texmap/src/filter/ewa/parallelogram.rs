@@ -8,7 +8,7 @@ use crate::filter::ewa::line::{Columns, Lines, Pieces, Rows, Run, Span, WindowCo
 use crate::filter::ewa::sum::{first_inside, floor_i32, last_inside};
 use crate::filter::ewa::weights::{Profile, Short};
 use crate::probe::Probe;
-use crate::texture::{Texture, WideRows};
+use crate::texture::{RawWindow, Texture, WideRows};
 
 /// The longest line (texels, SIMD lanes included) [`Parallelogram::rows`] reads.
 const RUN_TEXELS: usize = 32;
@@ -116,23 +116,19 @@ impl Parallelogram {
     ) -> Option<(Vec4, f32)> {
         #[cfg(target_arch = "x86_64")]
         {
-            if !avx2::available() || self.y1 < self.y0 || self.width > RUN_TEXELS as i32 {
+            if !avx2::available() {
                 return None;
             }
-            // Two lines of four lanes per 256-bit weight vector, or whole eight-lane chunks.
-            let lanes = if self.width <= 4 { 4 } else { (self.width + 7) & !7 };
+            let lanes = self.lanes()?;
             let reads = self.reads as u32;
             probe.texel_reads(reads);
             probe.multiplies(reads);
-            // A line's first texel moves monotonically with y: the window spans the first and
-            // last lines' lanes, with a texel of margin on either side.
-            let (a, b) = (self.first(self.y0), self.first(self.y1));
-            let (x0, x1) = (a.min(b) - 1, a.max(b) + lanes);
+            let (x0, x1) = self.reach(lanes);
             // SAFETY (all three): the CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, at
             // most `RUN_TEXELS`; the window is `lanes + 2` texels wide at least.
             if let Some(window) = texture.window(x0, x1, self.y0, self.y1) {
                 return Some(unsafe {
-                    avx2::rows(self, &mut avx2::InWindow::new(window.raw(), lanes), lanes, poly)
+                    avx2::rows(self, &mut avx2::InWindow::new(window.raw(), lanes, self), lanes, poly)
                 });
             }
             if let Some(wide) = wide.filter(|w| x0 >= -w.apron && x1 < w.span + w.apron) {
@@ -147,6 +143,40 @@ impl Parallelogram {
             let _ = (texture, wide, poly, probe);
             None
         }
+    }
+
+    /// The lanes [`Self::rows`] reads a line with: two lines of four lanes per 256-bit weight
+    /// vector, or whole eight-lane chunks; `None` when there are no lines or a line is longer
+    /// than [`RUN_TEXELS`].
+    #[inline(always)]
+    pub(super) fn lanes(&self) -> Option<i32> {
+        if self.y1 < self.y0 || self.width > RUN_TEXELS as i32 {
+            return None;
+        }
+        Some(if self.width <= 4 { 4 } else { (self.width + 7) & !7 })
+    }
+
+    /// The texels `x0..=x1` the row walk's lines of `lanes` texels reach: a line's first texel
+    /// moves monotonically with `y`, so those of the first and the last lines, with a texel of
+    /// margin on either side.
+    #[inline(always)]
+    pub(super) fn reach(&self, lanes: i32) -> (i32, i32) {
+        let (a, b) = (self.first(self.y0), self.first(self.y1));
+        (a.min(b) - 1, a.max(b) + lanes)
+    }
+
+    /// [`Self::rows`] for a walk inside `window` ([`Self::reach`] by the walk's lines):
+    /// `(Σ w·T, Σ w)`, reporting nothing.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; `lanes` is [`Self::lanes`]; `window` spans [`Self::reach`]
+    /// of it and the walk's lines.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) unsafe fn rows_inside(&self, window: RawWindow<'_>, lanes: i32, poly: &Short) -> (Vec4, f32) {
+        // SAFETY: the caller's promise.
+        unsafe { avx2::rows(self, &mut avx2::InWindow::new(window, lanes, self), lanes, poly) }
     }
 
     /// Line `y`'s first texel, `⌈U* − h⌉` (as [`first_inside`]).
@@ -176,7 +206,12 @@ impl Parallelogram {
     }
 
     #[inline(always)]
-    fn walk<P: Probe, W: Profile, L: Lines>(&self, lines: L, weights: &W, probe: &mut P) -> (Vec4, f32, f32) {
+    pub(super) fn walk<P: Probe, W: Profile, L: Lines>(
+        &self,
+        lines: L,
+        weights: &W,
+        probe: &mut P,
+    ) -> (Vec4, f32, f32) {
         let a2 = Vec4::splat(self.a2);
         let mut sum = Vec4::ZERO;
         let (mut weight, mut magnitude) = (Vec4::ZERO, Vec4::ZERO);
@@ -197,9 +232,17 @@ impl Parallelogram {
     }
 }
 
+/// True when the CPU has AVX2 and FMA, for which the row walk and the lookups that inline it
+/// are compiled (detected once; std caches the answer).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn avx2_available() -> bool {
+    avx2::available()
+}
+
 /// The walk in AVX2 and FMA (x86-64 CPUs since 2013), chosen at run time.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(super) mod avx2 {
     use std::arch::x86_64::*;
     use std::mem::MaybeUninit;
 
@@ -207,7 +250,6 @@ mod avx2 {
 
     use super::{Parallelogram, RUN_TEXELS};
     use crate::filter::ewa::line::{Line, Pieces, Run, Span};
-    use crate::filter::ewa::sum::MAGIC64;
     use crate::filter::ewa::weights::Short;
     use crate::probe::Probe;
     use crate::texture::{RawWindow, Rgba, Texture, WideRows};
@@ -219,11 +261,18 @@ mod avx2 {
     }
 
     /// The weights `W(s)` of eight texels at offsets `t` from their lines' centres, `s = a2·t² + k2`
-    /// (`2Q − 1`): one Horner evaluation of `E(s²) + s·O(s²)`, 0 where `Q ≥ 1`.
+    /// (`2Q − 1`): [`poly`].
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn weights(e: &[__m256; 4], o: &[__m256; 4], a2: __m256, t: __m256, k2: __m256) -> __m256 {
-        let s = _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2);
+        poly(e, o, _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2))
+    }
+
+    /// The weights `W(s)` of eight texels at `s = 2Q − 1`: one Horner evaluation of
+    /// `E(s²) + s·O(s²)` (the coefficients `e` and `o` splatted), 0 where `Q ≥ 1`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(in crate::filter::ewa) fn poly(e: &[__m256; 4], o: &[__m256; 4], s: __m256) -> __m256 {
         let s2 = _mm256_mul_ps(s, s);
         let ev = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(e[3], s2, e[2]), s2, e[1]), s2, e[0]);
         let od = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(o[3], s2, o[2]), s2, o[1]), s2, o[0]);
@@ -247,7 +296,9 @@ mod avx2 {
         /// walk's last line (`rest` lines are left, `rest ≥ 1`) read the last one again.
         ///
         /// # Safety
-        /// As [`Source::line`] for each line read.
+        /// As [`Source::line`] for each line read; asked for the walk's lines in order, `y`
+        /// from its first line up by four ([`InWindow`] keeps its rows from one call to the
+        /// next).
         #[inline(always)]
         unsafe fn lines(&mut self, x0: __m128i, y: i32, rest: i32) -> [*const f32; 4] {
             let mut first = [0i32; 4];
@@ -266,18 +317,32 @@ mod avx2 {
     pub(super) struct InWindow<'a> {
         window: RawWindow<'a>,
         lanes: i32,
-        /// `k · stride` for `k = 0..4`.
-        strides: __m128i,
+        /// The texel offsets (from the window's first texel, `i0` subtracted) of the next four
+        /// lines' rows: [`Source::lines`] is asked for the walk's lines in order.
+        rows: __m128i,
+        /// The offset of the walk's last line's row, where the lines past it are held.
+        last: __m128i,
+        /// `4 · stride`.
+        step: __m128i,
     }
 
     impl<'a> InWindow<'a> {
         /// # Safety
-        /// `window` is at least `lanes + 1` texels wide and spans the walk's lines; the CPU has
-        /// AVX2.
+        /// `window` is at least `lanes + 1` texels wide and spans the walk's lines `y0..=y1`;
+        /// the CPU has AVX2.
         #[inline(always)]
-        pub(super) unsafe fn new(window: RawWindow<'a>, lanes: i32) -> Self {
+        pub(super) unsafe fn new(window: RawWindow<'a>, lanes: i32, walk: &Parallelogram) -> Self {
             let stride = window.stride as i32;
-            Self { window, lanes, strides: _mm_setr_epi32(0, stride, 2 * stride, 3 * stride) }
+            // Offsets of (0, y): an image holds at most 2^28 texels, so i32 lanes hold them.
+            let row = |y: i32| (window.origin as i32) + (y - window.j0) * stride - window.i0;
+            let first = row(walk.y0);
+            Self {
+                window,
+                lanes,
+                rows: _mm_add_epi32(_mm_set1_epi32(first), _mm_setr_epi32(0, stride, 2 * stride, 3 * stride)),
+                last: _mm_set1_epi32(row(walk.y1)),
+                step: _mm_set1_epi32(4 * stride),
+            }
         }
     }
 
@@ -298,16 +363,15 @@ mod avx2 {
             unsafe { w.texels.as_ptr().add(offset) }.cast::<f32>()
         }
 
-        /// The four offsets in i32 lanes (an image holds at most 2^28 texels), then bytes.
+        /// The four lines' offsets in i32 lanes (the next four rows, held at the last one),
+        /// then bytes.
         #[target_feature(enable = "avx2")]
         #[inline]
-        unsafe fn lines(&mut self, x0: __m128i, y: i32, rest: i32) -> [*const f32; 4] {
-            let w = &self.window;
-            let row = (w.origin + (y - w.j0) as usize * w.stride) as i32 - w.i0;
-            let down = _mm_min_epi32(self.strides, _mm_set1_epi32((rest - 1) * w.stride as i32));
-            let offsets = _mm_add_epi32(_mm_add_epi32(_mm_set1_epi32(row), down), x0);
+        unsafe fn lines(&mut self, x0: __m128i, _y: i32, _rest: i32) -> [*const f32; 4] {
+            let offsets = _mm_add_epi32(_mm_min_epi32(self.rows, self.last), x0);
+            self.rows = _mm_add_epi32(self.rows, self.step);
             let bytes = _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(offsets));
-            let pointers = _mm256_add_epi64(bytes, _mm256_set1_epi64x(w.texels.as_ptr() as i64));
+            let pointers = _mm256_add_epi64(bytes, _mm256_set1_epi64x(self.window.texels.as_ptr() as i64));
             let mut p = [std::ptr::null::<f32>(); 4];
             // SAFETY: four pointers' room; each is `(x0, y + k)`'s texel (`k` capped at the last
             // line), inside the window with the `lanes − 1` after it.
@@ -380,18 +444,22 @@ mod avx2 {
     /// [`Parallelogram::walk`] along rows, for a non-negative short polynomial: `(Σ w·T, Σ w)`
     /// in f32, reporting nothing (the caller reports the reads).
     ///
-    /// Lines are set up four at a time in f64 lanes (their first texel `x0`, `t0 = x0 − U*`
-    /// and `k2 = 2V²/myy − 1`, as [`Parallelogram::line`] computes them). Each line is read from
-    /// `x0` as `lanes` texels ([`Source`]), two texels per 256-bit load, each pair times its
-    /// weights (broadcast within each half by one permute) into one of four accumulators.
-    /// Lanes past the line's span are outside the ellipse (`t > h`, so `Q > 1`) and weigh 0.
-    /// With `lanes = 4` two lines share one weight evaluation (lines past the last one read it
-    /// again at `k2 = ∞`, weight 0); otherwise each line is `lanes / 8` chunks of eight.
+    /// Lines are set up four at a time in f64 lanes: their first texel `x0 = ⌈U* − h⌉` (ties
+    /// up, as [`Parallelogram::line`]), `t0 = x0 − U*` and `k2 = 2V²/myy − 1`. Each line is
+    /// read from `x0` as `lanes` texels ([`Source`]), two texels per 256-bit load. A weight
+    /// vector's lanes are ordered so that an in-lane broadcast (`vpermilps` with an immediate,
+    /// no index register) gives each load its two texels' weights: lanes `k` and `k + 4` weigh
+    /// the `k`-th load. Each pair of texels times its weights goes into one of four
+    /// accumulators. Lanes past the line's span are outside the ellipse (`t > h`, so `Q > 1`)
+    /// and weigh 0. With `lanes = 4` two lines share one weight evaluation (lines past the last
+    /// one read it again at `k2 = ∞`, weight 0); otherwise each line is `lanes / 8` chunks of
+    /// eight.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, and `source` gives that many
     /// texels a line.
     #[target_feature(enable = "avx2,fma")]
+    #[inline]
     pub(super) unsafe fn rows<S: Source>(
         walk: &Parallelogram,
         source: &mut S,
@@ -402,68 +470,54 @@ mod avx2 {
         let e = even.map(|c| _mm256_set1_ps(c));
         let o = odd.map(|c| _mm256_set1_ps(c));
         let a2 = _mm256_set1_ps(walk.a2);
-        // Opaque to the optimiser, which would otherwise split each one-instruction permute
-        // into two shuffles.
-        let pick = std::hint::black_box([
-            _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1),
-            _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3),
-            _mm256_setr_epi32(4, 4, 4, 4, 5, 5, 5, 5),
-            _mm256_setr_epi32(6, 6, 6, 6, 7, 7, 7, 7),
-        ]);
-        let (xc, yc) = (_mm256_set1_pd(walk.xc), _mm256_set1_pd(walk.yc));
-        let (slope, h) = (_mm256_set1_pd(walk.slope), _mm256_set1_pd(walk.half_chord));
-        let inv_myy = _mm256_set1_pd(walk.inv_myy);
-        let (half, one, magic) = (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0), _mm256_set1_pd(MAGIC64));
+        // Line y's first texel is ⌊U* − h + ½⌉ = ⌊start + slope·V⌉, and t0 = x0 − start − slope·V + shift.
+        let start = _mm256_set1_pd(walk.xc - walk.half_chord + 0.5);
+        let shift = _mm256_set1_pd(0.5 - walk.half_chord);
+        let slope = _mm256_set1_pd(walk.slope);
+        let (scale, one) = (_mm256_set1_pd(2.0 * walk.inv_myy), _mm256_set1_pd(1.0));
         let (lo, hi) = source.bounds();
         let (lo, hi) = (_mm_set1_epi32(lo), _mm_set1_epi32(hi));
-        let low_halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
-        let four = _mm_setr_epi32(0, 1, 2, 3);
+        let mut dy =
+            _mm256_add_pd(_mm256_set1_pd(f64::from(walk.y0) - walk.yc), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
         let mut acc = [_mm256_setzero_ps(); 4];
         let mut weight = _mm256_setzero_ps();
-        // Two texels per load, each pair weighted by lanes `2k` and `2k + 1` of `w`.
-        macro_rules! accumulate {
-            ($w:expr, $($k:literal: $p:expr),*) => {
-                $(
-                    let texels = _mm256_loadu_ps($p);
-                    acc[$k] = _mm256_fmadd_ps(texels, _mm256_permutevar8x32_ps($w, pick[$k]), acc[$k]);
-                )*
-            };
-        }
         let mut y = walk.y0;
         while y <= walk.y1 {
-            // Lines y to y + 3: V, U*, x0 = ⌈U* − h⌉ (ties up, as `first_inside`), t0 and k2.
+            // Lines y to y + 3: x0 (clamped), t0 and k2.
             let rest = walk.y1 - y + 1;
-            let dy = _mm256_sub_pd(_mm256_cvtepi32_pd(_mm_add_epi32(_mm_set1_epi32(y), four)), yc);
-            let centre = _mm256_add_pd(xc, _mm256_mul_pd(slope, dy));
-            let rounded = _mm256_add_pd(_mm256_add_pd(_mm256_sub_pd(centre, h), half), magic);
-            let x0 =
-                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(rounded), low_halves));
-            let x0 = _mm_min_epi32(_mm_max_epi32(x0, lo), hi);
-            let t0 = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), centre));
-            let dy2 = _mm256_mul_pd(_mm256_mul_pd(_mm256_add_pd(dy, dy), dy), inv_myy);
-            let mut k2 = _mm256_cvtpd_ps(_mm256_sub_pd(dy2, one));
+            let first = _mm256_fmadd_pd(slope, dy, start);
+            let x0 = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(first), lo), hi);
+            let t0 = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), first), shift));
+            let mut k2 = _mm256_cvtpd_ps(_mm256_fmsub_pd(_mm256_mul_pd(dy, dy), scale, one));
+            dy = _mm256_add_pd(dy, _mm256_set1_pd(4.0));
             if rest < 4 {
                 // Lines past y1 weigh nothing.
-                let past = _mm_castsi128_ps(_mm_cmpgt_epi32(four, _mm_set1_epi32(rest - 1)));
+                let past =
+                    _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(rest - 1)));
                 k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
             }
             // SAFETY: the lines are the walk's, `x0` clamped.
             let p = unsafe { source.lines(x0, y, rest) };
             if lanes == 4 {
-                let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 0.0, 1.0, 2.0, 3.0);
-                let (t0, k2) = (_mm256_castps128_ps256(t0), _mm256_castps128_ps256(k2));
-                for pair in 0..(rest.min(4) as usize).div_ceil(2) {
-                    let t = _mm256_add_ps(_mm256_permutevar8x32_ps(t0, pick[pair]), lane);
-                    let w = weights(&e, &o, a2, t, _mm256_permutevar8x32_ps(k2, pick[pair]));
+                // Lanes 0..4 hold texels 0, 0, 2, 2 of the first and the second line in turn,
+                // lanes 4..8 texels 1, 1, 3, 3: loads (pa, pb, pa + 2, pb + 2) get lanes
+                // (0|4, 1|5, 2|6, 3|7), and a line pair's t0 and k2 are one in-lane shuffle.
+                let offsets = _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0);
+                let (t0, k2) = (_mm256_set_m128(t0, t0), _mm256_set_m128(k2, k2));
+                let t = _mm256_add_ps(_mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(t0))), offsets);
+                let w = weights(&e, &o, a2, t, _mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(k2))));
+                weight = _mm256_add_ps(weight, w);
+                // SAFETY (both): within the lines' four texels.
+                unsafe { accumulate(&mut acc, w, [p[0], p[1], p[0].add(8), p[1].add(8)]) };
+                if rest > 2 {
+                    let t = _mm256_add_ps(_mm256_permute_ps::<0xEE>(t0), offsets);
+                    let w = weights(&e, &o, a2, t, _mm256_permute_ps::<0xEE>(k2));
                     weight = _mm256_add_ps(weight, w);
-                    let (pa, pb) = (p[2 * pair], p[2 * pair + 1]);
-                    // SAFETY: within the lines' four texels.
-                    unsafe {
-                        accumulate!(w, 0: pa, 1: pa.add(8), 2: pb, 3: pb.add(8));
-                    }
+                    unsafe { accumulate(&mut acc, w, [p[2], p[3], p[2].add(8), p[3].add(8)]) };
                 }
             } else {
-                let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+                // Texels 0, 2, 4, 6 in lanes 0..4, 1, 3, 5, 7 in lanes 4..8.
+                let offsets = _mm256_setr_ps(0.0, 2.0, 4.0, 6.0, 1.0, 3.0, 5.0, 7.0);
                 let (mut starts, mut constants) = ([0f32; 4], [0f32; 4]);
                 // SAFETY: four f32s each.
                 unsafe {
@@ -472,14 +526,14 @@ mod avx2 {
                 }
                 for (k, &p) in p.iter().enumerate().take(rest.min(4) as usize) {
                     let k2 = _mm256_set1_ps(constants[k]);
-                    let mut t = _mm256_add_ps(_mm256_set1_ps(starts[k]), lane);
+                    let mut t = _mm256_add_ps(_mm256_set1_ps(starts[k]), offsets);
                     for chunk in 0..(lanes / 8) as usize {
                         let w = weights(&e, &o, a2, t, k2);
                         weight = _mm256_add_ps(weight, w);
                         // SAFETY: within the line's texels.
                         unsafe {
                             let p = p.add(32 * chunk);
-                            accumulate!(w, 0: p, 1: p.add(8), 2: p.add(16), 3: p.add(24));
+                            accumulate(&mut acc, w, [p, p.add(8), p.add(16), p.add(24)]);
                         }
                         t = _mm256_add_ps(t, _mm256_set1_ps(8.0));
                     }
@@ -487,6 +541,31 @@ mod avx2 {
             }
             y += 4;
         }
+        totals(&acc, weight)
+    }
+
+    /// Four loads of two texels at `p`, each pair times its weights, lanes `k` and `k + 4` of
+    /// `w` (broadcast in-lane), into `acc[k]`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; each `p[k]` is readable for eight f32s.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(in crate::filter::ewa) unsafe fn accumulate(acc: &mut [__m256; 4], w: __m256, p: [*const f32; 4]) {
+        // SAFETY (each): the caller's promise.
+        unsafe {
+            acc[0] = _mm256_fmadd_ps(_mm256_loadu_ps(p[0]), _mm256_permute_ps::<0x00>(w), acc[0]);
+            acc[1] = _mm256_fmadd_ps(_mm256_loadu_ps(p[1]), _mm256_permute_ps::<0x55>(w), acc[1]);
+            acc[2] = _mm256_fmadd_ps(_mm256_loadu_ps(p[2]), _mm256_permute_ps::<0xAA>(w), acc[2]);
+            acc[3] = _mm256_fmadd_ps(_mm256_loadu_ps(p[3]), _mm256_permute_ps::<0xFF>(w), acc[3]);
+        }
+    }
+
+    /// `(Σ w·T, Σ w)` from [`accumulate`]'s four accumulators (two texels each) and the
+    /// weights' lanes.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(in crate::filter::ewa) fn totals(acc: &[__m256; 4], weight: __m256) -> (Vec4, f32) {
         let sum = _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3]));
         let sum = _mm_add_ps(_mm256_castps256_ps128(sum), _mm256_extractf128_ps::<1>(sum));
         let w4 = _mm_add_ps(_mm256_castps256_ps128(weight), _mm256_extractf128_ps::<1>(weight));

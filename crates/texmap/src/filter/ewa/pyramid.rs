@@ -6,7 +6,13 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::sum::{filtered, texel_at};
+#[cfg(target_arch = "x86_64")]
+use crate::filter::ewa::block::Block;
+#[cfg(target_arch = "x86_64")]
+use crate::filter::ewa::parallelogram::Parallelogram;
+use crate::filter::ewa::sum::{bilinear_at, filtered, texel_at};
+#[cfg(target_arch = "x86_64")]
+use crate::filter::ewa::weights::Short;
 use crate::filter::ewa::weights::Weights;
 use crate::filter::mip::{fractional_level, top_d2, Periods};
 use crate::filter::{Filter, Pixel};
@@ -14,6 +20,8 @@ use crate::kernel::Kernel;
 use crate::mapping::{Footprint, Mapping};
 use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVELS};
 use crate::probe::Probe;
+#[cfg(target_arch = "x86_64")]
+use crate::texture::RawWindow;
 use crate::texture::{Rgba, Texture, WideRows};
 
 /// Options of [`EwaMip`].
@@ -360,8 +368,10 @@ impl EwaLevels {
 ///    line (with polynomial weights each line spans the ellipse's widest chord, a
 ///    parallelogram holding the ellipse with weight 0 outside it and no per-line square root:
 ///    rows set up four at a time and read two texels per 256-bit load in AVX2 where the CPU
-///    has it; otherwise rows, or columns for ellipses taller than wide, each line's exact
-///    span for other weights), weighted by
+///    has it, and an ellipse at most three (seven) texels wide inside the level summed over
+///    the four (eight) columns of its bounding box, rows sharing them; otherwise rows, or
+///    columns for ellipses taller than wide, each line's exact span for other weights),
+///    weighted by
 ///    [`EwaMipOptions::kernel`] at `Q = dᵀ M⁻¹ d < 1` (a function of `Q`, no square root per
 ///    texel; within 2e-6 of the default Gaussian), normalized by the weight sum;
 /// 4. blends the two by `frac(λ)`. A level past the coarsest returns the coarsest (1×1) texel
@@ -385,8 +395,8 @@ impl EwaLevels {
 /// `N = 16`; the parallelogram is walked only when it reads no more than its level's share of
 /// that bound, `R(2N, 2)` or `R(N, 1)`, or the exact spans' bound for its ellipse), about
 /// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
-/// on the parallelogram: proportional to the eccentricity, as the survey says (figure 5 at
-/// 1024×768: 57.3 reads a lookup on average, 416 at most). One multiply per texel read, plus one
+/// on the parallelogram or a block: proportional to the eccentricity, as the survey says
+/// (figure 5 at 1024×768: 61.0 reads a lookup on average, 416 at most). One multiply per texel read, plus one
 /// per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
@@ -525,6 +535,15 @@ fn level_reads(a: f64, b: f64, s: f64) -> f64 {
         + 1.0
 }
 
+/// A level's walk on [`EwaMip`]'s fast path ([`EwaMip::fast`]).
+#[cfg(target_arch = "x86_64")]
+enum Fast<'a> {
+    /// The 4 × 4 texels of a small ellipse.
+    Block(Block<'a>),
+    /// The row walk inside the level: the walk, its window and lanes.
+    Rows(Parallelogram, RawWindow<'a>, i32),
+}
+
 impl Filter for EwaMip {
     #[inline]
     fn sample<M: Mapping + ?Sized, P: Probe>(
@@ -533,6 +552,140 @@ impl Filter for EwaMip {
         _pixel: &Pixel<'_, M>,
         probe: &mut P,
     ) -> Rgba {
+        #[cfg(target_arch = "x86_64")]
+        if crate::filter::ewa::avx2_available() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.lookup_avx2(fp, probe) };
+        }
+        self.lookup(fp, probe)
+    }
+}
+
+impl EwaMip {
+    /// [`Self::lookup`] compiled for AVX2 and FMA, with the common cases set up directly: for
+    /// the default weights (a short polynomial, [`Weights::short_unsigned`]) each level whose
+    /// ellipse fits a narrow block inside it is summed there ([`Block`]), and each whose row
+    /// walk lies inside it is walked there ([`Self::fast`]); the rest as [`Self::level`] does.
+    /// The same sums as [`Self::lookup`] (the block's over the same texels with `Q < 1`),
+    /// without its general dispatch on weights, sources and wrap modes.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn lookup_avx2<P: Probe>(&self, fp: &Footprint, probe: &mut P) -> Rgba {
+        let Some(short) = self.weights.short_unsigned() else { return self.lookup(fp, probe) };
+        let p = match self.levels.plan(fp) {
+            Plan::Levels(p) => p,
+            Plan::Coarsest { u, v } => return self.levels.coarsest(u, v, probe),
+            Plan::Border => return self.levels.border(),
+        };
+        // Both levels' set-ups before either walk: they do not depend on the walks, so the CPU
+        // overlaps their chains of square roots and divisions with each other and with the
+        // walks.
+        let two = p.coarse != 0.0 && p.level < self.levels.top();
+        let fine_walk = self.fast(&p, p.level, Role::Fine);
+        let coarse_walk = if two { self.fast(&p, p.level + 1, Role::Coarse) } else { None };
+        // SAFETY (both): the CPU has AVX2 and FMA.
+        let fine = unsafe { self.level_avx2(&p, p.level, Role::Fine, fine_walk, short, probe) };
+        if p.coarse == 0.0 {
+            return fine;
+        }
+        let coarse = if two {
+            unsafe { self.level_avx2(&p, p.level + 1, Role::Coarse, coarse_walk, short, probe) }
+        } else {
+            self.levels.coarsest(p.u, p.v, probe)
+        };
+        probe.multiplies(1);
+        let f = p.coarse as f32;
+        fine * (1.0 - f) + coarse * f
+    }
+
+    /// Level `l` of the pair `p` for [`Self::lookup_avx2`]: its block or row walk inside the
+    /// level (`fast`, from [`Self::fast`]), normalized; [`Self::level`] otherwise. Reports the texels read,
+    /// as many multiplies, and one more for the normalization.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn level_avx2<P: Probe>(
+        &self,
+        p: &LevelPair,
+        l: usize,
+        role: Role,
+        fast: Option<(Fast<'_>, f64, f64)>,
+        short: &Short,
+        probe: &mut P,
+    ) -> Rgba {
+        let Some((fast, uc, vc)) = fast else { return self.level(p, l, role, probe) };
+        // SAFETY (both): the CPU has AVX2 and FMA; `fast` checked the walk and its window.
+        let (reads, (sum, weight)) = match fast {
+            Fast::Block(block) => (block.reads(), unsafe { block.sums(short) }),
+            Fast::Rows(walk, window, lanes) => {
+                (walk.reads as u32, unsafe { walk.rows_inside(window, lanes, short) })
+            }
+        };
+        probe.texel_reads(reads);
+        probe.multiplies(reads);
+        if weight > 0.0 {
+            probe.multiplies(1);
+            return sum * weight.recip();
+        }
+        // Nothing weighted: the bilinear value at the centre, as `filtered`.
+        bilinear_at(self.levels.level(l), uc, vc, probe)
+    }
+
+    /// Level `l`'s walk for the pair `p` when it stays inside the level as given and reads at
+    /// most its share of the read bound: a [`Block`] of four columns for an ellipse at most
+    /// three texels wide, or of eight for one at most seven wide whose row walk would take
+    /// eight lanes a line, else the row walk [`filtered`] takes there; with the centre
+    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (and for the levels [`EwaLevels::scaled`]
+    /// shrinks).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn fast(&self, p: &LevelPair, l: usize, role: Role) -> Option<(Fast<'_>, f64, f64)> {
+        // Far centres and huge ellipses (NaN included) go the general way, which bounds them.
+        const LIMIT: f64 = (1u64 << 28) as f64;
+        if self.levels.overgrown[l] {
+            return None;
+        }
+        let m = self.weights.reconstructed(&self.levels.scaled(&p.ellipse, l, role));
+        let (u, v) = self.levels.to_level(l, p.u, p.v);
+        let (uc, vc) = (u - 0.5, v - 0.5);
+        if !(uc.abs() < LIMIT && vc.abs() < LIMIT && m.m00 < LIMIT && m.m11 < LIMIT) {
+            return None;
+        }
+        let texture = self.levels.level(l);
+        let cap = match role {
+            Role::Fine => self.caps.0,
+            Role::Coarse => self.caps.1,
+        };
+        let block =
+            |columns| Block::new(texture, &m, uc, vc, columns).filter(|b| f64::from(b.reads()) <= cap);
+        if let Some(block) = block(4) {
+            return Some((Fast::Block(block), uc, vc));
+        }
+        let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, m.m11.sqrt());
+        // Lines over four texels take eight lanes: a block of eight columns reads as many
+        // texels a row, with no lines to set up.
+        if walk.width > 4 {
+            if let Some(block) = block(8) {
+                return Some((Fast::Block(block), uc, vc));
+            }
+        }
+        // (NaN reads fail.)
+        (walk.reads <= cap).then_some(())?;
+        let lanes = walk.lanes()?;
+        let (x0, x1) = walk.reach(lanes);
+        let window = texture.raw_window(x0, x1, walk.y0, walk.y1)?;
+        Some((Fast::Rows(walk, window, lanes), uc, vc))
+    }
+
+    /// One lookup ([`EwaMip`]'s steps).
+    #[inline(always)]
+    fn lookup<P: Probe>(&self, fp: &Footprint, probe: &mut P) -> Rgba {
         let p = match self.levels.plan(fp) {
             Plan::Levels(p) => p,
             Plan::Coarsest { u, v } => return self.levels.coarsest(u, v, probe),
@@ -584,6 +737,64 @@ mod tests {
             if let Some(wide) = levels.wide(l) {
                 assert!(wide.texels.len() as u64 <= WIDE_TEXELS, "level {l}");
             }
+        }
+    }
+
+    /// The AVX2 lookup (blocks and row walks inside the levels, the general walk elsewhere)
+    /// gives the general lookup's value within 2e-5 for every wrap mode and footprints from
+    /// magnified to past the anisotropy clamp, at centres inside the texture, across its edges
+    /// and far outside it, and reads at most `max_texel_reads`.
+    #[test]
+    fn the_avx2_lookup_equals_the_general_one() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::probe::{CountingProbe, NoProbe};
+            use crate::texture::{Wrap, WrapMode};
+            if !crate::filter::ewa::avx2_available() {
+                eprintln!("no AVX2 and FMA: the general lookup alone");
+                return;
+            }
+            let image = crate::Image::from_fn(96, 80, |i, j| {
+                let check = ((i / 4 + j / 4) % 2) as f32;
+                glam::Vec4::new(check, (i % 7) as f32 / 7.0, (j % 5) as f32 / 5.0, 1.0)
+            })
+            .unwrap();
+            let mut state = 3u64;
+            let mut next = move || {
+                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (state >> 40) as f64 / (1u64 << 24) as f64
+            };
+            let bound = u64::from(EwaMip::max_texel_reads(16.0));
+            let mut cases = 0;
+            for wrap in Wrap::ALL {
+                let texture =
+                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
+                let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
+                for k in 0..1500 {
+                    // Scales from 0.2 (magnified) to 40 texels a pixel, stretched up to 60:1.
+                    let scale = 0.2 * 200f64.powf(next());
+                    let stretch = 60f64.powf(next());
+                    let angle = std::f64::consts::PI * next();
+                    let (c, s) = (angle.cos(), angle.sin());
+                    let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
+                    let far = if k % 10 == 0 { 50.0 } else { 1.0 };
+                    let (u, v) = ((-20.0 + 136.0 * next()) * far, (-20.0 + 120.0 * next()) * far);
+                    let fp = Footprint::from_f64(u, v, [[a * c, -b * s], [a * s, b * c]]);
+                    let general = filter.lookup(&fp, &mut NoProbe);
+                    let mut probe = CountingProbe::new();
+                    // SAFETY: the CPU has AVX2 and FMA.
+                    let fast = unsafe { filter.lookup_avx2(&fp, &mut probe) };
+                    let case = format!("{wrap}: {fp:?}");
+                    assert!((fast - general).abs().max_element() <= 2e-5, "{case}: {fast} vs {general}");
+                    assert!(
+                        probe.pending_texel_reads() <= bound,
+                        "{case}: {} reads",
+                        probe.pending_texel_reads()
+                    );
+                    cases += 1;
+                }
+            }
+            assert_eq!(cases, 1500 * Wrap::ALL.len());
         }
     }
 

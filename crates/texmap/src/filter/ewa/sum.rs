@@ -21,7 +21,7 @@ const CENTRE_LIMIT: f64 = (1u64 << 29) as f64;
 
 /// `1.5·2^52`: `x + MAGIC64` rounds an f64 below `2^51` to an integer held in the low
 /// mantissa bits (no `cvttsd2si` and its saturation checks, no libm `floor`).
-pub(super) const MAGIC64: f64 = 6_755_399_441_055_744.0;
+const MAGIC64: f64 = 6_755_399_441_055_744.0;
 
 /// `x` rounded to the nearest integer (ties to even), for `|x| < 2^31`.
 #[inline(always)]
@@ -329,7 +329,7 @@ fn cancelled<P: Probe>(lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) ->
 /// Bilinear interpolation of `texture` at texel-centre coordinates `(uc, vc)`.
 #[cold]
 #[inline(never)]
-fn bilinear_at<P: Probe>(texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
+pub(super) fn bilinear_at<P: Probe>(texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
     let (u, v) = ((uc + 0.5) as f32, (vc + 0.5) as f32);
     let (i, f) = bilinear_split(Vec4::new(u, v, u, v));
     bilerp(texture.fetch_2x2(i[0], i[1], probe), f.x, f.y, probe)

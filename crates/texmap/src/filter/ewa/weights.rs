@@ -194,6 +194,16 @@ impl Weights {
         Ellipse { m00: e.m00 + self.support2, m01: e.m01, m11: e.m11 + self.support2 }
     }
 
+    /// The short polynomial of a non-negative kernel (the default Gaussian's form), for the
+    /// walks specialised to it.
+    #[inline(always)]
+    pub(crate) fn short_unsigned(&self) -> Option<&Short> {
+        match (&self.form, self.lobes.is_some()) {
+            (Form::Short(short), false) => Some(short),
+            _ => None,
+        }
+    }
+
     /// The weights a signed kernel falls back to where its sum cancels: the default
     /// Gaussian's (non-negative, so `None` from them).
     pub(crate) fn fallback(&self) -> Option<&Weights> {

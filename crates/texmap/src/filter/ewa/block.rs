@@ -1,0 +1,232 @@
+//! EWA's block walk for narrow ellipses (AVX2 and FMA): an ellipse whose bounding box is at
+//! most three (seven) texels wide lies within the four (eight) columns from its box's first
+//! texel: magnified footprints, the coarse level of round ones, and footprints stretched along
+//! `v`. Its rows, at most [`MAX_ROWS`], share those columns, so there are no lines to set up:
+//! each weight vector is one evaluation of `Q` at eight texels (two rows of four, or one row of
+//! eight), read two texels per 256-bit load.
+
+use std::arch::x86_64::*;
+
+use glam::Vec4;
+
+use crate::filter::ellipse::Ellipse;
+use crate::filter::ewa::parallelogram::avx2::{accumulate, poly, totals};
+use crate::filter::ewa::sum::{first_inside, last_inside};
+use crate::filter::ewa::weights::Short;
+use crate::texture::{RawWindow, Texture};
+
+/// The most rows a block reads.
+const MAX_ROWS: i32 = 32;
+
+/// A narrow ellipse's columns of texels and its quadratic form at them.
+pub(super) struct Block<'a> {
+    /// The texels from the bounding box's first texel `(x0, y0)`: `columns` a row, the rows
+    /// of four columns rounded up to even.
+    window: RawWindow<'a>,
+    /// 4 or 8.
+    columns: i32,
+    /// The rows with texels inside the ellipse.
+    rows: i32,
+    /// `x0 − uc` and `y0 − vc`.
+    fx: f32,
+    fy: f32,
+    /// `s = 2Q − 1 = a·dx² + b·dx·dy + c·dy² − 1` (`2 M⁻¹` written out).
+    a: f32,
+    b: f32,
+    c: f32,
+}
+
+impl<'a> Block<'a> {
+    /// The block of `columns` (4 or 8) texels a row for the ellipse `m` (level texels², the
+    /// reconstruction term added, so `det m ≥ 1`) centred at `(uc, vc)` (texel-centre
+    /// coordinates; `|uc|, |vc|` and `m11` below `2^28`), when its bounding box is at most
+    /// `columns − 1` texels wide and its rows at most [`MAX_ROWS`], and its texels lie inside
+    /// `texture` as given; `None` otherwise (NaN included).
+    ///
+    /// Every texel with `Q < 1` has `|x − uc| < √m00`, so `x0 = ⌈uc − √m00⌉ ≤ x < x0 + 2√m00`
+    /// (`first_inside` may skip an integer end, where `Q = 1`); its rows are those of
+    /// `vc ± √m11` ([`first_inside`], [`last_inside`]). With four columns the row that rounds
+    /// their number up to even lies outside the ellipse (`Q ≥ dy²/m11 ≥ 1`): read, weight 0.
+    #[inline(always)]
+    pub(super) fn new(texture: &'a Texture, m: &Ellipse, uc: f64, vc: f64, columns: i32) -> Option<Self> {
+        let det = m.det();
+        let reach = f64::from(columns - 1);
+        if !(4.0 * m.m00 <= reach * reach && det > 0.0) {
+            return None;
+        }
+        let hv = m.m11.sqrt();
+        let (x0, y0, y1) = (first_inside(uc - m.m00.sqrt()), first_inside(vc - hv), last_inside(vc + hv));
+        let rows = y1 - y0 + 1;
+        if !(1..=MAX_ROWS).contains(&rows) {
+            return None;
+        }
+        let last = if columns == 4 { y0 + ((rows + 1) & !1) - 1 } else { y1 };
+        let window = texture.raw_window(x0, x0 + columns - 1, y0, last)?;
+        let k = 2.0 / det;
+        Some(Self {
+            window,
+            columns,
+            rows,
+            fx: (f64::from(x0) - uc) as f32,
+            fy: (f64::from(y0) - vc) as f32,
+            a: (k * m.m11) as f32,
+            b: (-2.0 * k * m.m01) as f32,
+            c: (k * m.m00) as f32,
+        })
+    }
+
+    /// The texels the block reads: `columns` a row (the row rounding four columns' rows up to
+    /// even, outside the ellipse, not counted).
+    #[inline(always)]
+    pub(super) fn reads(&self) -> u32 {
+        (self.columns * self.rows) as u32
+    }
+
+    /// `(Σ w·T, Σ w)` over the block's texels in f32, weighted by the short polynomial `short`
+    /// of `s` (0 where `Q ≥ 1`); reports nothing (the caller reports [`Self::reads`]).
+    ///
+    /// A weight vector's lanes are ordered so that an in-lane broadcast of lanes `k` and
+    /// `k + 4` weighs the `k`-th of its four loads, each two texels wide: as (column, row)
+    /// `(0, 0) (0, 1) (2, 0) (2, 1) | (1, 0) (1, 1) (3, 0) (3, 1)` for two rows of four, the
+    /// loads at `(0, 0)`, `(0, 1)`, `(2, 0)`, `(2, 1)`; as columns `0 2 4 6 | 1 3 5 7` for a
+    /// row of eight, the loads at columns 0, 2, 4, 6.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) unsafe fn sums(&self, short: &Short) -> (Vec4, f32) {
+        let (even, odd) = short.coefficients();
+        let e = even.map(|c| _mm256_set1_ps(c));
+        let o = odd.map(|c| _mm256_set1_ps(c));
+        let w = &self.window;
+        // SAFETY: the window's first texel is `(x0, y0)`.
+        let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
+        let stride = 4 * w.stride;
+        let (b, c) = (_mm256_set1_ps(self.b), _mm256_set1_ps(self.c));
+        let one = _mm256_set1_ps(1.0);
+        let mut acc = [_mm256_setzero_ps(); 4];
+        let mut weight = _mm256_setzero_ps();
+        // s = dx·(a·dx + b·dy) + (c·dy² − 1) and the weights.
+        let weights = |dx: __m256, adx: __m256, dy: __m256| {
+            poly(
+                &e,
+                &o,
+                _mm256_fmadd_ps(
+                    dx,
+                    _mm256_fmadd_ps(b, dy, adx),
+                    _mm256_fmsub_ps(c, _mm256_mul_ps(dy, dy), one),
+                ),
+            )
+        };
+        if self.columns == 4 {
+            let dx = _mm256_add_ps(
+                _mm256_set1_ps(self.fx),
+                _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0),
+            );
+            let adx = _mm256_mul_ps(_mm256_set1_ps(self.a), dx);
+            let mut dy = _mm256_add_ps(
+                _mm256_set1_ps(self.fy),
+                _mm256_setr_ps(0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0),
+            );
+            for pair in 0..((self.rows + 1) / 2) as usize {
+                let w = weights(dx, adx, dy);
+                weight = _mm256_add_ps(weight, w);
+                dy = _mm256_add_ps(dy, _mm256_set1_ps(2.0));
+                // SAFETY: rows `2·pair` and `2·pair + 1` of the window, texels 0..4 of each.
+                unsafe {
+                    let (pa, pb) = (first.add(2 * pair * stride), first.add((2 * pair + 1) * stride));
+                    accumulate(&mut acc, w, [pa, pb, pa.add(8), pb.add(8)]);
+                }
+            }
+        } else {
+            let dx = _mm256_add_ps(
+                _mm256_set1_ps(self.fx),
+                _mm256_setr_ps(0.0, 2.0, 4.0, 6.0, 1.0, 3.0, 5.0, 7.0),
+            );
+            let adx = _mm256_mul_ps(_mm256_set1_ps(self.a), dx);
+            let mut dy = _mm256_set1_ps(self.fy);
+            for row in 0..self.rows as usize {
+                let w = weights(dx, adx, dy);
+                weight = _mm256_add_ps(weight, w);
+                dy = _mm256_add_ps(dy, one);
+                // SAFETY: row `row` of the window, texels 0..8.
+                unsafe {
+                    let p = first.add(row * stride);
+                    accumulate(&mut acc, w, [p, p.add(8), p.add(16), p.add(24)]);
+                }
+            }
+        }
+        totals(&acc, weight)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::ewa::parallelogram::{avx2_available, Parallelogram};
+    use crate::filter::ewa::weights::Weights;
+    use crate::kernel::Kernel;
+    use crate::Image;
+
+    /// Blocks of four and eight columns give the four-lane walk's sums over the same ellipse
+    /// within 1e-5 of the weight sum (so they hold every texel with `Q < 1`), for ellipses
+    /// round, narrow, tall and tilted, at centres all over a level; they read `columns` texels
+    /// a row, and decline ellipses too wide, too tall or not inside the level.
+    #[test]
+    fn blocks_equal_the_four_lane_walk() {
+        if !avx2_available() {
+            eprintln!("no AVX2 and FMA: blocks are not used");
+            return;
+        }
+        let image = Image::from_fn(41, 37, |i, j| {
+            glam::Vec4::new((i * 7 % 11) as f32 / 11.0, (j % 5) as f32 / 5.0, ((i + j) % 3) as f32 / 3.0, 1.0)
+        })
+        .unwrap();
+        let texture = Texture::new(image, Default::default());
+        let weights = Weights::new(Kernel::default());
+        let short = weights.short_unsigned().expect("the default Gaussian is a short polynomial");
+        let mut state = 7u64;
+        let mut next = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f64 / (1u64 << 24) as f64
+        };
+        let (mut blocks, mut declined) = ([0; 2], 0);
+        for _ in 0..4000 {
+            // Semi-axes before the reconstruction term up to 3 × 12 texels, any angle.
+            let (a, b, angle) = (3.0 * next(), 12.0 * next(), std::f64::consts::PI * next());
+            let (c, s) = (angle.cos(), angle.sin());
+            let m = Ellipse {
+                m00: a * a * c * c + b * b * s * s + 1.0,
+                m01: (a * a - b * b) * c * s,
+                m11: a * a * s * s + b * b * c * c + 1.0,
+            };
+            let (uc, vc) = (-3.0 + 47.0 * next(), -3.0 + 43.0 * next());
+            let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, m.m11.sqrt());
+            let (s4, w4, _) =
+                walk.walk(crate::filter::ewa::line::Rows(&texture), short, &mut crate::probe::NoProbe);
+            for (k, columns) in [4, 8].into_iter().enumerate() {
+                let Some(block) = Block::new(&texture, &m, uc, vc, columns) else {
+                    declined += 1;
+                    continue;
+                };
+                blocks[k] += 1;
+                let case = format!(
+                    "{columns} columns, ({:.2}, {:.2}, {:.2}) at ({uc:.2}, {vc:.2})",
+                    m.m00, m.m01, m.m11
+                );
+                assert!(4.0 * m.m00 <= f64::from((columns - 1) * (columns - 1)), "{case}: too wide");
+                assert_eq!(block.reads(), (columns * block.rows) as u32, "{case}");
+                assert!(block.rows <= MAX_ROWS, "{case}");
+                // SAFETY: the CPU has AVX2 and FMA.
+                let (s, w) = unsafe { block.sums(short) };
+                assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
+                assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+            }
+        }
+        assert!(
+            blocks[0] > 200 && blocks[1] > 600 && declined > 2000,
+            "{blocks:?} blocks, {declined} declined"
+        );
+    }
+}
