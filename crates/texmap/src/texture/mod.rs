@@ -285,6 +285,7 @@ impl Texture {
     /// image as given (no periodic axis moved: cheaper than [`Texture::window`] for callers
     /// whose coordinates are already reduced to one period); `None` otherwise.
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(crate) fn raw_window(&self, i0: i32, i1: i32, j0: i32, j1: i32) -> Option<RawWindow<'_>> {
         let (w, h) = (self.image.width() as i32, self.image.height() as i32);
         if !(0 <= i0 && i0 <= i1 && i1 < w && 0 <= j0 && j0 <= j1 && j1 < h) {

@@ -149,6 +149,7 @@ impl Parallelogram {
     /// vector, or whole eight-lane chunks; `None` when there are no lines or a line is longer
     /// than [`RUN_TEXELS`].
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(super) fn lanes(&self) -> Option<i32> {
         if self.y1 < self.y0 || self.width > RUN_TEXELS as i32 {
             return None;
@@ -160,6 +161,7 @@ impl Parallelogram {
     /// moves monotonically with `y`, so those of the first and the last lines, with a texel of
     /// margin on either side.
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(super) fn reach(&self, lanes: i32) -> (i32, i32) {
         let (a, b) = (self.first(self.y0), self.first(self.y1));
         (a.min(b) - 1, a.max(b) + lanes)

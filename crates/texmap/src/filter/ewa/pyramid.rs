@@ -396,8 +396,8 @@ impl EwaLevels {
 /// that bound, `R(2N, 2)` or `R(N, 1)`, or the exact spans' bound for its ellipse), about
 /// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
 /// on the parallelogram or a block: proportional to the eccentricity, as the survey says
-/// (figure 5 at 1024×768: 61.0 reads a lookup on average, 416 at most). One multiply per texel read, plus one
-/// per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
+/// (figure 5 at 1024×768: 61.0 reads a lookup on average, 416 at most). One multiply per texel
+/// read, plus one per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
 /// horizon, which cover such a level many times over, read memory directly.
@@ -538,7 +538,7 @@ fn level_reads(a: f64, b: f64, s: f64) -> f64 {
 /// A level's walk on [`EwaMip`]'s fast path ([`EwaMip::fast`]).
 #[cfg(target_arch = "x86_64")]
 enum Fast<'a> {
-    /// The 4 × 4 texels of a small ellipse.
+    /// The bounding box's columns of a narrow ellipse.
     Block(Block<'a>),
     /// The row walk inside the level: the walk, its window and lanes.
     Rows(Parallelogram, RawWindow<'a>, i32),
@@ -602,8 +602,8 @@ impl EwaMip {
     }
 
     /// Level `l` of the pair `p` for [`Self::lookup_avx2`]: its block or row walk inside the
-    /// level (`fast`, from [`Self::fast`]), normalized; [`Self::level`] otherwise. Reports the texels read,
-    /// as many multiplies, and one more for the normalization.
+    /// level (`fast`, from [`Self::fast`]), normalized; [`Self::level`] otherwise. Reports the
+    /// texels read, as many multiplies, and one more for the normalization.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA.
@@ -641,8 +641,8 @@ impl EwaMip {
     /// most its share of the read bound: a [`Block`] of four columns for an ellipse at most
     /// three texels wide, or of eight for one at most seven wide whose row walk would take
     /// eight lanes a line, else the row walk [`filtered`] takes there; with the centre
-    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (and for the levels [`EwaLevels::scaled`]
-    /// shrinks).
+    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (and for the levels
+    /// [`EwaLevels::scaled`] shrinks).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn fast(&self, p: &LevelPair, l: usize, role: Role) -> Option<(Fast<'_>, f64, f64)> {

@@ -197,6 +197,7 @@ impl Weights {
     /// The short polynomial of a non-negative kernel (the default Gaussian's form), for the
     /// walks specialised to it.
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(crate) fn short_unsigned(&self) -> Option<&Short> {
         match (&self.form, self.lobes.is_some()) {
             (Form::Short(short), false) => Some(short),
