@@ -10,7 +10,9 @@ use crate::filter::ellipse::Ellipse;
 use crate::filter::ewa::block::Block;
 #[cfg(target_arch = "x86_64")]
 use crate::filter::ewa::parallelogram::Parallelogram;
-use crate::filter::ewa::sum::{bilinear_at, filtered, texel_at};
+#[cfg(target_arch = "x86_64")]
+use crate::filter::ewa::sum::normalized;
+use crate::filter::ewa::sum::{filtered, texel_at};
 #[cfg(target_arch = "x86_64")]
 use crate::filter::ewa::weights::Short;
 use crate::filter::ewa::weights::Weights;
@@ -514,15 +516,21 @@ impl EwaMip {
     /// EWA on level `l` of the pair `p`.
     #[inline(always)]
     fn level<P: Probe>(&self, p: &LevelPair, l: usize, role: Role, probe: &mut P) -> Rgba {
+        let (m, uc, vc, cap) = self.on_level(p, l, role);
+        filtered(self.levels.level(l), &self.weights, &m, uc, vc, cap, self.levels.wide(l), probe)
+    }
+
+    /// Level `l`'s walk for the pair `p`: the ellipse in its texels with the reconstruction
+    /// term, the centre `(uc, vc)` in texel-centre coordinates, and the walk's read cap.
+    #[inline(always)]
+    fn on_level(&self, p: &LevelPair, l: usize, role: Role) -> (Ellipse, f64, f64, f64) {
         let m = self.weights.reconstructed(&self.levels.scaled(&p.ellipse, l, role));
         let (u, v) = self.levels.to_level(l, p.u, p.v);
-        let texture = self.levels.level(l);
-        let (uc, vc) = (u - 0.5, v - 0.5);
         let cap = match role {
             Role::Fine => self.caps.0,
             Role::Coarse => self.caps.1,
         };
-        filtered(texture, &self.weights, &m, uc, vc, cap, self.levels.wide(l), probe)
+        (m, u - 0.5, v - 0.5, cap)
     }
 }
 
@@ -629,12 +637,7 @@ impl EwaMip {
         };
         probe.texel_reads(reads);
         probe.multiplies(reads);
-        if weight > 0.0 {
-            probe.multiplies(1);
-            return sum * weight.recip();
-        }
-        // Nothing weighted: the bilinear value at the centre, as `filtered`.
-        bilinear_at(self.levels.level(l), uc, vc, probe)
+        normalized(sum, weight, self.levels.level(l), uc, vc, probe)
     }
 
     /// Level `l`'s walk for the pair `p` when it stays inside the level as given and reads at
@@ -651,17 +654,11 @@ impl EwaMip {
         if self.levels.overgrown[l] {
             return None;
         }
-        let m = self.weights.reconstructed(&self.levels.scaled(&p.ellipse, l, role));
-        let (u, v) = self.levels.to_level(l, p.u, p.v);
-        let (uc, vc) = (u - 0.5, v - 0.5);
+        let (m, uc, vc, cap) = self.on_level(p, l, role);
         if !(uc.abs() < LIMIT && vc.abs() < LIMIT && m.m00 < LIMIT && m.m11 < LIMIT) {
             return None;
         }
         let texture = self.levels.level(l);
-        let cap = match role {
-            Role::Fine => self.caps.0,
-            Role::Coarse => self.caps.1,
-        };
         let block =
             |columns| Block::new(texture, &m, uc, vc, columns).filter(|b| f64::from(b.reads()) <= cap);
         if let Some(block) = block(4) {

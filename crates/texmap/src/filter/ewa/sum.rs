@@ -282,16 +282,31 @@ fn lines<P: Probe, W: Profile, L: Lines>(
 #[inline(always)]
 fn normalize<P: Probe>(sums: Sums, lookup: &Lookup<'_>, probe: &mut P) -> Rgba {
     match sums {
-        Sums::Box(sum, weight, _) if weight > 0.0 => {
-            probe.multiplies(1);
-            sum * weight.recip()
-        }
+        Sums::Box(sum, weight, _) => normalized(sum, weight, lookup.texture, lookup.uc, lookup.vc, probe),
         Sums::Lines(sum, weight, _) if weight > 0.0 => {
             probe.multiplies(1);
             (sum * weight.recip()).as_vec4()
         }
         _ => bilinear_at(lookup.texture, lookup.uc, lookup.vc, probe),
     }
+}
+
+/// [`normalize`] for f32 sums `(Σ w·T, Σ w)` over `texture` around `(uc, vc)` (texel-centre
+/// coordinates).
+#[inline(always)]
+pub(super) fn normalized<P: Probe>(
+    sum: Vec4,
+    weight: f32,
+    texture: &Texture,
+    uc: f64,
+    vc: f64,
+    probe: &mut P,
+) -> Rgba {
+    if weight > 0.0 {
+        probe.multiplies(1);
+        return sum * weight.recip();
+    }
+    bilinear_at(texture, uc, vc, probe)
 }
 
 /// `Σ w·T / Σ w` for a signed kernel's sums when `Σ w ≥ τ Σ|w|` (so the overshoot is at most
@@ -329,7 +344,7 @@ fn cancelled<P: Probe>(lookup: &Lookup<'_>, weights: &Weights, probe: &mut P) ->
 /// Bilinear interpolation of `texture` at texel-centre coordinates `(uc, vc)`.
 #[cold]
 #[inline(never)]
-pub(super) fn bilinear_at<P: Probe>(texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
+fn bilinear_at<P: Probe>(texture: &Texture, uc: f64, vc: f64, probe: &mut P) -> Rgba {
     let (u, v) = ((uc + 0.5) as f32, (vc + 0.5) as f32);
     let (i, f) = bilinear_split(Vec4::new(u, v, u, v));
     bilerp(texture.fetch_2x2(i[0], i[1], probe), f.x, f.y, probe)
