@@ -243,3 +243,61 @@ proptest! {
         }
     }
 }
+
+/// The scan asks for lookups two at a time (`Filter::sample_pair`, which `ewa-mip`
+/// interleaves): the image and the counts equal one `Filter::sample` per pixel, on an odd
+/// width (a pixel left over each row) with pixels past the horizon (no footprint) among them.
+#[test]
+fn lookups_in_pairs_equal_one_lookup_per_pixel() {
+    use texmap::filter::{Filter, FilterVisitor, Pixel};
+    use texmap::mapping::Footprint;
+    use texmap::probe::{CountingProbe, Probe};
+    struct PixelByPixel<'a, M> {
+        mapping: &'a M,
+        size: (u32, u32),
+        border: Vec4,
+    }
+    impl<M: Mapping> FilterVisitor for PixelByPixel<'_, M> {
+        type Output = (Vec<Vec4>, CountingProbe);
+        fn visit<F: Filter>(self, f: &F) -> Self::Output {
+            let (w, h) = self.size;
+            let mut probe = CountingProbe::new();
+            let mut footprints = vec![None::<Footprint>; w as usize];
+            let mut out = Vec::new();
+            for y in 0..h {
+                self.mapping.row_footprints(0, y, &mut footprints);
+                for (x, fp) in footprints.iter().enumerate() {
+                    out.push(match fp {
+                        Some(fp) => {
+                            let pixel = Pixel { x: x as u32, y, mapping: self.mapping };
+                            let value = f.sample(fp, &pixel, &mut probe);
+                            probe.end_lookup();
+                            value
+                        }
+                        None => self.border,
+                    });
+                }
+            }
+            (out, probe)
+        }
+    }
+    let (w, h) = (63, 47);
+    let scene = texmap::scene::figure5(w, h).unwrap();
+    let border = scene.texture.wrap().border;
+    for kind in [FilterKind::EwaMip, FilterKind::Bilinear, FilterKind::Trilinear] {
+        let filter = kind.build(&scene.texture).unwrap();
+        let target = Target::new(w, h).with_border(border);
+        let (image, counts) = scan::warp_counted(&filter, &scene.mapping, &target).unwrap();
+        let (want, probe) = filter.visit(PixelByPixel { mapping: &scene.mapping, size: (w, h), border });
+        assert_eq!(image.texels(), &want[..], "{kind}");
+        assert_eq!(
+            (counts.lookups, counts.texel_reads, counts.max_texel_reads, counts.multiplies),
+            (probe.lookups, probe.texel_reads, probe.max_texel_reads, probe.multiplies),
+            "{kind}"
+        );
+        assert!(
+            probe.lookups > 0 && probe.lookups < u64::from(w * h),
+            "{kind}: some pixels past the horizon"
+        );
+    }
+}

@@ -83,6 +83,36 @@ pub trait Filter: Sync {
         pixel: &Pixel<'_, M>,
         probe: &mut P,
     ) -> Rgba;
+
+    /// Two lookups, `a` then `b`, each followed by `probe.end_lookup()`: the values and
+    /// counts of [`Filter::sample`] on each, which is what this does unless a filter overrides
+    /// it. [`EwaMip`] interleaves the two (both set-ups, then both walks), so that the CPU
+    /// overlaps their chains of dependent operations. The screen-order scan asks for pixels in
+    /// pairs.
+    #[inline]
+    fn sample_pair<M: Mapping + ?Sized, P: Probe>(
+        &self,
+        a: (&Footprint, &Pixel<'_, M>),
+        b: (&Footprint, &Pixel<'_, M>),
+        probe: &mut P,
+    ) -> (Rgba, Rgba) {
+        sample_each(self, a, b, probe)
+    }
+}
+
+/// [`Filter::sample_pair`] as two [`Filter::sample`]s, each followed by `probe.end_lookup()`.
+#[inline(always)]
+pub(crate) fn sample_each<F: Filter + ?Sized, M: Mapping + ?Sized, P: Probe>(
+    filter: &F,
+    a: (&Footprint, &Pixel<'_, M>),
+    b: (&Footprint, &Pixel<'_, M>),
+    probe: &mut P,
+) -> (Rgba, Rgba) {
+    let va = filter.sample(a.0, a.1, probe);
+    probe.end_lookup();
+    let vb = filter.sample(b.0, b.1, probe);
+    probe.end_lookup();
+    (va, vb)
 }
 
 /// Every filter texmap knows, chosen at run time by its lowercase name.

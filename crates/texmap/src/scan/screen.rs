@@ -145,8 +145,9 @@ where
     Ok((Image::from_texels(target.width, target.height, texels)?, total))
 }
 
-/// One destination row: footprints for the whole row, then one lookup per pixel. Writes
-/// every slot of `row`.
+/// One destination row: footprints for the whole row, then the lookups, two at a time where
+/// both pixels have a footprint ([`Filter::sample_pair`], which a filter may interleave).
+/// Writes every slot of `row`.
 #[inline]
 fn scan_row<F: Filter, M: Mapping, P: Probe>(
     filter: &F,
@@ -158,16 +159,30 @@ fn scan_row<F: Filter, M: Mapping, P: Probe>(
     probe: &mut P,
 ) {
     mapping.row_footprints(0, y, footprints);
-    for (x, (out, fp)) in row.iter_mut().zip(footprints.iter()).enumerate() {
-        let value = match fp {
-            Some(fp) => {
-                let pixel = Pixel { x: x as u32, y, mapping };
-                let value = filter.sample(fp, &pixel, probe);
-                probe.end_lookup();
-                value
-            }
-            None => border,
-        };
-        out.write(value);
+    let one = |x: usize, fp: &Option<Footprint>, probe: &mut P| match fp {
+        Some(fp) => {
+            let value = filter.sample(fp, &Pixel { x: x as u32, y, mapping }, probe);
+            probe.end_lookup();
+            value
+        }
+        None => border,
+    };
+    let last = row.len().wrapping_sub(1);
+    let mut outs = row.chunks_exact_mut(2);
+    let mut pairs = footprints.chunks_exact(2);
+    for (k, (out, fp)) in outs.by_ref().zip(pairs.by_ref()).enumerate() {
+        let x = 2 * k;
+        if let [Some(a), Some(b)] = fp {
+            let (pa, pb) = (Pixel { x: x as u32, y, mapping }, Pixel { x: x as u32 + 1, y, mapping });
+            let (va, vb) = filter.sample_pair((a, &pa), (b, &pb), probe);
+            out[0].write(va);
+            out[1].write(vb);
+        } else {
+            out[0].write(one(x, &fp[0], probe));
+            out[1].write(one(x + 1, &fp[1], probe));
+        }
+    }
+    if let ([out], [fp]) = (outs.into_remainder(), pairs.remainder()) {
+        out.write(one(last, fp, probe));
     }
 }

@@ -567,9 +567,101 @@ impl Filter for EwaMip {
         }
         self.lookup(fp, probe)
     }
+
+    #[inline]
+    fn sample_pair<M: Mapping + ?Sized, P: Probe>(
+        &self,
+        a: (&Footprint, &Pixel<'_, M>),
+        b: (&Footprint, &Pixel<'_, M>),
+        probe: &mut P,
+    ) -> (Rgba, Rgba) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::filter::ewa::avx2_available() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.pair_avx2(a.0, b.0, probe) };
+        }
+        crate::filter::sample_each(self, a, b, probe)
+    }
 }
 
 impl EwaMip {
+    /// [`Self::lookup_avx2`] on two footprints, `a` then `b`, each followed by
+    /// `probe.end_lookup()`, interleaved: both plans, then the four levels' set-ups, then the
+    /// walks. A lookup is a chain of dependent steps (a square root and a division in the
+    /// level choice, a division and two square roots a level, the walk, a division to
+    /// normalise) longer than the CPU holds in flight, so lookups one after another hardly
+    /// overlap; two set up together do. The same values and counts as two calls of
+    /// [`Self::lookup_avx2`], which is what a pair with a plan other than two levels gets.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn pair_avx2<P: Probe>(&self, a: &Footprint, b: &Footprint, probe: &mut P) -> (Rgba, Rgba) {
+        let short = self.weights.short_unsigned();
+        let (Some(short), Plan::Levels(pa), Plan::Levels(pb)) =
+            (short, self.levels.plan(a), self.levels.plan(b))
+        else {
+            // SAFETY (both): the CPU has AVX2 and FMA.
+            let va = unsafe { self.lookup_avx2(a, probe) };
+            probe.end_lookup();
+            let vb = unsafe { self.lookup_avx2(b, probe) };
+            probe.end_lookup();
+            return (va, vb);
+        };
+        let (two_a, two_b) = (self.two(&pa), self.two(&pb));
+        let fine_a = self.fast(&pa, pa.level, Role::Fine);
+        let fine_b = self.fast(&pb, pb.level, Role::Fine);
+        let coarse_a = if two_a { self.fast(&pa, pa.level + 1, Role::Coarse) } else { None };
+        let coarse_b = if two_b { self.fast(&pb, pb.level + 1, Role::Coarse) } else { None };
+        // SAFETY (both): the CPU has AVX2 and FMA.
+        let va = unsafe { self.finish_avx2(&pa, two_a, fine_a, coarse_a, short, probe) };
+        probe.end_lookup();
+        let vb = unsafe { self.finish_avx2(&pb, two_b, fine_b, coarse_b, short, probe) };
+        probe.end_lookup();
+        (va, vb)
+    }
+
+    /// Whether the pair `p` reads two levels: some of the coarse one, and it is a level, not
+    /// the texel past the coarsest.
+    #[inline(always)]
+    #[cfg(target_arch = "x86_64")]
+    fn two(&self, p: &LevelPair) -> bool {
+        p.coarse != 0.0 && p.level < self.levels.top()
+    }
+
+    /// [`Self::lookup_avx2`]'s walks of the pair `p`, set up by [`Self::fast`] (`None`: the
+    /// general [`Self::level`]; the coarse one only where [`Self::two`]), then blended.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn finish_avx2<P: Probe>(
+        &self,
+        p: &LevelPair,
+        two: bool,
+        fine_walk: Option<(Fast<'_>, f64, f64)>,
+        coarse_walk: Option<(Fast<'_>, f64, f64)>,
+        short: &Short,
+        probe: &mut P,
+    ) -> Rgba {
+        // SAFETY (both): the CPU has AVX2 and FMA.
+        let fine = unsafe { self.level_avx2(p, p.level, Role::Fine, fine_walk, short, probe) };
+        if p.coarse == 0.0 {
+            return fine;
+        }
+        let coarse = if two {
+            unsafe { self.level_avx2(p, p.level + 1, Role::Coarse, coarse_walk, short, probe) }
+        } else {
+            self.levels.coarsest(p.u, p.v, probe)
+        };
+        probe.multiplies(1);
+        let f = p.coarse as f32;
+        fine * (1.0 - f) + coarse * f
+    }
+
     /// [`Self::lookup`] compiled for AVX2 and FMA, with the common cases set up directly: for
     /// the default weights (a short polynomial, [`Weights::short_unsigned`]) each level whose
     /// ellipse fits a narrow block inside it is summed there ([`Block`]), and each whose row
@@ -591,22 +683,11 @@ impl EwaMip {
         // Both levels' set-ups before either walk: they do not depend on the walks, so the CPU
         // overlaps their chains of square roots and divisions with each other and with the
         // walks.
-        let two = p.coarse != 0.0 && p.level < self.levels.top();
+        let two = self.two(&p);
         let fine_walk = self.fast(&p, p.level, Role::Fine);
         let coarse_walk = if two { self.fast(&p, p.level + 1, Role::Coarse) } else { None };
-        // SAFETY (both): the CPU has AVX2 and FMA.
-        let fine = unsafe { self.level_avx2(&p, p.level, Role::Fine, fine_walk, short, probe) };
-        if p.coarse == 0.0 {
-            return fine;
-        }
-        let coarse = if two {
-            unsafe { self.level_avx2(&p, p.level + 1, Role::Coarse, coarse_walk, short, probe) }
-        } else {
-            self.levels.coarsest(p.u, p.v, probe)
-        };
-        probe.multiplies(1);
-        let f = p.coarse as f32;
-        fine * (1.0 - f) + coarse * f
+        // SAFETY: the CPU has AVX2 and FMA.
+        unsafe { self.finish_avx2(&p, two, fine_walk, coarse_walk, short, probe) }
     }
 
     /// Level `l` of the pair `p` for [`Self::lookup_avx2`]: its block or row walk inside the
@@ -792,6 +873,63 @@ mod tests {
                 }
             }
             assert_eq!(cases, 1500 * Wrap::ALL.len());
+        }
+    }
+
+    /// Pairs of lookups, interleaved, give exactly the values and counts of the same lookups
+    /// one after another: footprints magnified to past the coarsest level, in and far outside
+    /// the texture (the border), for every wrap mode.
+    #[test]
+    fn pairs_equal_lookups_one_after_another() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::probe::CountingProbe;
+            use crate::texture::{Wrap, WrapMode};
+            if !crate::filter::ewa::avx2_available() {
+                eprintln!("no AVX2 and FMA: pairs are two lookups");
+                return;
+            }
+            let image = crate::Image::from_fn(70, 90, |i, j| {
+                glam::Vec4::new(((i / 3 + j / 5) % 2) as f32, (i % 9) as f32 / 9.0, (j % 4) as f32 / 4.0, 1.0)
+            })
+            .unwrap();
+            let mut state = 11u64;
+            let mut next = move || {
+                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (state >> 40) as f64 / (1u64 << 24) as f64
+            };
+            let mut footprint = || {
+                // Scales from 0.1 (magnified) to 400 texels a pixel (past the coarsest level).
+                let scale = 0.1 * 4000f64.powf(next());
+                let stretch = 40f64.powf(next());
+                let (c, s) = ((std::f64::consts::PI * next()).cos(), (std::f64::consts::PI * next()).sin());
+                let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
+                let far = if next() < 0.1 { 1e3 } else { 1.0 };
+                let (u, v) = ((-20.0 + 110.0 * next()) * far, (-20.0 + 130.0 * next()) * far);
+                Footprint::from_f64(u, v, [[a * c, -b * s], [a * s, b * c]])
+            };
+            for wrap in Wrap::ALL {
+                let texture =
+                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.5)));
+                let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
+                let (mut paired, mut single) = (CountingProbe::new(), CountingProbe::new());
+                for _ in 0..1000 {
+                    let (a, b) = (footprint(), footprint());
+                    // SAFETY (all): the CPU has AVX2 and FMA.
+                    let (va, vb) = unsafe { filter.pair_avx2(&a, &b, &mut paired) };
+                    let wa = unsafe { filter.lookup_avx2(&a, &mut single) };
+                    single.end_lookup();
+                    let wb = unsafe { filter.lookup_avx2(&b, &mut single) };
+                    single.end_lookup();
+                    assert_eq!((va, vb), (wa, wb), "{wrap}: {a:?}, {b:?}");
+                }
+                assert_eq!(
+                    (paired.lookups, paired.texel_reads, paired.max_texel_reads, paired.multiplies),
+                    (single.lookups, single.texel_reads, single.max_texel_reads, single.multiplies),
+                    "{wrap}"
+                );
+                assert_eq!(paired.lookups, 2000);
+            }
         }
     }
 
