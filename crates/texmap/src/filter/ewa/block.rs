@@ -10,7 +10,7 @@ use std::arch::x86_64::*;
 use glam::Vec4;
 
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::parallelogram::avx2::{accumulate, poly, totals};
+use crate::filter::ewa::parallelogram::avx2::{accumulate, poly, totals, Coefficients};
 use crate::filter::ewa::sum::{first_inside, last_inside};
 use crate::filter::ewa::weights::Short;
 use crate::texture::{RawWindow, Texture};
@@ -96,9 +96,21 @@ impl<'a> Block<'a> {
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     pub(super) unsafe fn sums(&self, short: &Short) -> (Vec4, f32) {
-        let (even, odd) = short.coefficients();
-        let e = even.map(|c| _mm256_set1_ps(c));
-        let o = odd.map(|c| _mm256_set1_ps(c));
+        // SAFETY (both): the CPU has AVX2 and FMA.
+        match short.degree7() {
+            true => unsafe { self.sums_with::<true>(short) },
+            false => unsafe { self.sums_with::<false>(short) },
+        }
+    }
+
+    /// [`Self::sums`] with [`Coefficients`]`<D7>`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn sums_with<const D7: bool>(&self, short: &Short) -> (Vec4, f32) {
+        let coefficients = Coefficients::<D7>::new(short);
         let w = &self.window;
         // SAFETY: the window's first texel is `(x0, y0)`.
         let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
@@ -110,8 +122,7 @@ impl<'a> Block<'a> {
         // s = dx·(a·dx + b·dy) + (c·dy² − 1) and the weights.
         let weights = |dx: __m256, adx: __m256, dy: __m256| {
             poly(
-                &e,
-                &o,
+                &coefficients,
                 _mm256_fmadd_ps(
                     dx,
                     _mm256_fmadd_ps(b, dy, adx),

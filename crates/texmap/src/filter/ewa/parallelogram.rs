@@ -262,22 +262,42 @@ pub(super) mod avx2 {
         is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
     }
 
+    /// A [`Short`] polynomial's coefficients splatted for eight lanes, `E(s²) + s·O(s²)`: with
+    /// `D7` the odd part has all four (degree 7); without it three, its fourth being 0 (degree
+    /// at most 6, the default Gaussian's), one FMA and one register fewer a weight vector.
+    pub(in crate::filter::ewa) struct Coefficients<const D7: bool> {
+        e: [__m256; 4],
+        o: [__m256; 4],
+    }
+
+    impl<const D7: bool> Coefficients<D7> {
+        /// `short`'s coefficients; without `D7` its odd part's fourth is not read.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub(in crate::filter::ewa) fn new(short: &Short) -> Self {
+            let (even, odd) = short.coefficients();
+            Self { e: even.map(|c| _mm256_set1_ps(c)), o: odd.map(|c| _mm256_set1_ps(c)) }
+        }
+    }
+
     /// The weights `W(s)` of eight texels at offsets `t` from their lines' centres, `s = a2·t² + k2`
     /// (`2Q − 1`): [`poly`].
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    fn weights(e: &[__m256; 4], o: &[__m256; 4], a2: __m256, t: __m256, k2: __m256) -> __m256 {
-        poly(e, o, _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2))
+    fn weights<const D7: bool>(c: &Coefficients<D7>, a2: __m256, t: __m256, k2: __m256) -> __m256 {
+        poly(c, _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2))
     }
 
     /// The weights `W(s)` of eight texels at `s = 2Q − 1`: one Horner evaluation of
-    /// `E(s²) + s·O(s²)` (the coefficients `e` and `o` splatted), 0 where `Q ≥ 1`.
+    /// `E(s²) + s·O(s²)`, 0 where `Q ≥ 1`.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    pub(in crate::filter::ewa) fn poly(e: &[__m256; 4], o: &[__m256; 4], s: __m256) -> __m256 {
+    pub(in crate::filter::ewa) fn poly<const D7: bool>(c: &Coefficients<D7>, s: __m256) -> __m256 {
+        let (e, o) = (&c.e, &c.o);
         let s2 = _mm256_mul_ps(s, s);
         let ev = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(e[3], s2, e[2]), s2, e[1]), s2, e[0]);
-        let od = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(o[3], s2, o[2]), s2, o[1]), s2, o[0]);
+        let top = if D7 { _mm256_fmadd_ps(o[3], s2, o[2]) } else { o[2] };
+        let od = _mm256_fmadd_ps(_mm256_fmadd_ps(top, s2, o[1]), s2, o[0]);
         let inside = _mm256_cmp_ps::<_CMP_LT_OQ>(s, _mm256_set1_ps(1.0));
         _mm256_and_ps(_mm256_fmadd_ps(s, od, ev), inside)
     }
@@ -468,9 +488,26 @@ pub(super) mod avx2 {
         lanes: i32,
         poly: &Short,
     ) -> (Vec4, f32) {
-        let (even, odd) = poly.coefficients();
-        let e = even.map(|c| _mm256_set1_ps(c));
-        let o = odd.map(|c| _mm256_set1_ps(c));
+        // SAFETY (both): the caller's promise.
+        match poly.degree7() {
+            true => unsafe { rows_with::<S, true>(walk, source, lanes, poly) },
+            false => unsafe { rows_with::<S, false>(walk, source, lanes, poly) },
+        }
+    }
+
+    /// [`rows`] with [`Coefficients`]`<D7>`.
+    ///
+    /// # Safety
+    /// As [`rows`].
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn rows_with<S: Source, const D7: bool>(
+        walk: &Parallelogram,
+        source: &mut S,
+        lanes: i32,
+        poly: &Short,
+    ) -> (Vec4, f32) {
+        let c = Coefficients::<D7>::new(poly);
         let a2 = _mm256_set1_ps(walk.a2);
         // Line y's first texel is ⌊U* − h + ½⌉ = ⌊start + slope·V⌉, and t0 = x0 − start − slope·V + shift.
         let start = _mm256_set1_pd(walk.xc - walk.half_chord + 0.5);
@@ -507,13 +544,13 @@ pub(super) mod avx2 {
                 let offsets = _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0);
                 let (t0, k2) = (_mm256_set_m128(t0, t0), _mm256_set_m128(k2, k2));
                 let t = _mm256_add_ps(_mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(t0))), offsets);
-                let w = weights(&e, &o, a2, t, _mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(k2))));
+                let w = weights(&c, a2, t, _mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(k2))));
                 weight = _mm256_add_ps(weight, w);
                 // SAFETY (both): within the lines' four texels.
                 unsafe { accumulate(&mut acc, w, [p[0], p[1], p[0].add(8), p[1].add(8)]) };
                 if rest > 2 {
                     let t = _mm256_add_ps(_mm256_permute_ps::<0xEE>(t0), offsets);
-                    let w = weights(&e, &o, a2, t, _mm256_permute_ps::<0xEE>(k2));
+                    let w = weights(&c, a2, t, _mm256_permute_ps::<0xEE>(k2));
                     weight = _mm256_add_ps(weight, w);
                     unsafe { accumulate(&mut acc, w, [p[2], p[3], p[2].add(8), p[3].add(8)]) };
                 }
@@ -530,7 +567,7 @@ pub(super) mod avx2 {
                     let k2 = _mm256_set1_ps(constants[k]);
                     let mut t = _mm256_add_ps(_mm256_set1_ps(starts[k]), offsets);
                     for chunk in 0..(lanes / 8) as usize {
-                        let w = weights(&e, &o, a2, t, k2);
+                        let w = weights(&c, a2, t, k2);
                         weight = _mm256_add_ps(weight, w);
                         // SAFETY: within the line's texels.
                         unsafe {
@@ -677,6 +714,58 @@ mod tests {
         move || {
             state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
             (state >> 40) as f64 / (1u64 << 24) as f64
+        }
+    }
+
+    /// The AVX2 weights of both instances, the odd chain of three coefficients (degree at
+    /// most 6, the default Gaussian's) and of four (degree 7), equal the four-lane evaluation
+    /// of the same polynomial within a few f32 ulps, 0 at and past `s = 1` and for NaN.
+    #[test]
+    fn eight_lane_weights_of_either_degree_equal_the_four_lane_ones() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            if !avx2::available() {
+                eprintln!("no AVX2 and FMA: the four-lane weights alone");
+                return;
+            }
+            let default = Weights::new(Kernel::default());
+            let gaussian = *default.short_unsigned().expect("the default Gaussian is short");
+            assert!(!gaussian.degree7(), "the default Gaussian has degree 6");
+            let seventh = Short::from_coefficients([0.4, -0.3, 0.2, 0.15, -0.1, 0.05, 0.02, -0.03]);
+            assert!(seventh.degree7());
+            let mut next = uniform(5);
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn eight<const D7: bool>(short: &Short, s: [f32; 8]) -> [f32; 8] {
+                let c = avx2::Coefficients::<D7>::new(short);
+                // SAFETY: eight f32s each way.
+                unsafe {
+                    let w = avx2::poly(&c, _mm256_loadu_ps(s.as_ptr()));
+                    let mut out = [0f32; 8];
+                    _mm256_storeu_ps(out.as_mut_ptr(), w);
+                    out
+                }
+            }
+            for short in [gaussian, seventh] {
+                for k in 0..500 {
+                    let mut s = [0f32; 8].map(|_| (2.4 * next() - 1.2) as f32);
+                    if k == 0 {
+                        s[..4].copy_from_slice(&[1.0, -1.0, f32::NAN, 0.0]);
+                    }
+                    // SAFETY (both): the CPU has AVX2 and FMA.
+                    let got = match short.degree7() {
+                        true => unsafe { eight::<true>(&short, s) },
+                        false => unsafe { eight::<false>(&short, s) },
+                    };
+                    for (lane, (&s, &w)) in s.iter().zip(&got).enumerate() {
+                        let want = short.at(Vec4::splat(s)).x;
+                        assert!((w - want).abs() <= 4e-7, "lane {lane}, s = {s}: {w} vs {want}");
+                        if s >= 1.0 || s.is_nan() {
+                            assert_eq!(w, 0.0, "s = {s}");
+                        }
+                    }
+                }
+            }
         }
     }
 

@@ -520,6 +520,16 @@ impl EwaMip {
         filtered(self.levels.level(l), &self.weights, &m, uc, vc, cap, self.levels.wide(l), probe)
     }
 
+    /// [`Self::level`] out of line, for [`Self::level_avx2`]'s levels that [`Self::fast`]
+    /// declines (walks across a level's edges, overgrown levels, walks past their read cap;
+    /// about one level in fifteen on figure 5): its general dispatch, inlined, made the fast
+    /// path's function large enough to cost it about 3% (one thread, alternated).
+    #[cold]
+    #[inline(never)]
+    fn level_general<P: Probe>(&self, p: &LevelPair, l: usize, role: Role, probe: &mut P) -> Rgba {
+        self.level(p, l, role, probe)
+    }
+
     /// Level `l`'s walk for the pair `p`: the ellipse in its texels with the reconstruction
     /// term, the centre `(uc, vc)` in texel-centre coordinates, and the walk's read cap.
     #[inline(always)]
@@ -708,7 +718,7 @@ impl EwaMip {
         short: &Short,
         probe: &mut P,
     ) -> Rgba {
-        let Some((fast, uc, vc)) = fast else { return self.level(p, l, role, probe) };
+        let Some((fast, uc, vc)) = fast else { return self.level_general(p, l, role, probe) };
         // SAFETY (both): the CPU has AVX2 and FMA; `fast` checked the walk and its window.
         let (reads, (sum, weight)) = match fast {
             Fast::Block(block) => (block.reads(), unsafe { block.sums(short) }),

@@ -135,7 +135,8 @@ enum Form {
     /// `E(s²) + s·O(s²)`: two Horner chains of half the length, so half the latency.
     Poly(Poly),
     /// [`Form::Poly`] of degree at most 7, padded with zeros to exactly 4 + 4 coefficients, so
-    /// the evaluation unrolls with the coefficients in registers (the default Gaussian: 6).
+    /// the evaluation unrolls with the coefficients in registers (the default Gaussian: 6, whose
+    /// zero fourth odd coefficient the AVX2 walks skip, [`Short::degree7`]).
     Short(Short),
     /// [`KernelTable`] in `Q` (indexed by `r²`), read with its linear interpolation.
     Table(KernelTable),
@@ -148,10 +149,10 @@ impl Form {
             Some(c) if c.len() <= 8 => {
                 let mut padded = [0f32; 8];
                 padded[..c.len()].copy_from_slice(&c);
-                Form::Short(Short {
-                    even: [padded[0], padded[2], padded[4], padded[6]].map(Vec4::splat),
-                    odd: [padded[1], padded[3], padded[5], padded[7]].map(Vec4::splat),
-                })
+                Form::Short(Short::new(
+                    [padded[0], padded[2], padded[4], padded[6]],
+                    [padded[1], padded[3], padded[5], padded[7]],
+                ))
             }
             Some(c) => Form::Poly(Poly {
                 even: c.iter().step_by(2).copied().collect(),
@@ -348,10 +349,28 @@ pub(crate) struct Short {
 }
 
 impl Short {
+    /// The polynomial with even coefficients `even` and odd `odd`, constant first.
+    fn new(even: [f32; 4], odd: [f32; 4]) -> Self {
+        Self { even: even.map(Vec4::splat), odd: odd.map(Vec4::splat) }
+    }
+
     /// The even and the odd coefficients, constant first: `E(s²) + s·O(s²)`.
     #[inline(always)]
     pub(crate) fn coefficients(&self) -> ([f32; 4], [f32; 4]) {
         (self.even.map(|c| c.x), self.odd.map(|c| c.x))
+    }
+
+    /// Whether the degree is 7 (the odd part's fourth coefficient is not 0).
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(crate) fn degree7(&self) -> bool {
+        self.odd[3].x != 0.0
+    }
+
+    /// The polynomial `Σ c_k s^k` (constant first).
+    #[cfg(test)]
+    pub(crate) fn from_coefficients(c: [f32; 8]) -> Self {
+        Self::new([c[0], c[2], c[4], c[6]], [c[1], c[3], c[5], c[7]])
     }
 }
 
