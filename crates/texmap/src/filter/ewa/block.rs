@@ -197,11 +197,7 @@ mod tests {
         let texture = Texture::new(image, Default::default());
         let weights = Weights::new(Kernel::default());
         let short = weights.short_unsigned().expect("the default Gaussian is a short polynomial");
-        let mut state = 7u64;
-        let mut next = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f64 / (1u64 << 24) as f64
-        };
+        let mut next = crate::filter::ewa::uniform(7);
         let (mut blocks, mut declined) = ([0; 2], 0);
         for _ in 0..4000 {
             // Semi-axes before the reconstruction term up to 3 × 12 texels, any angle.

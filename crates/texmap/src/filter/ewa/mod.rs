@@ -32,6 +32,17 @@ pub(crate) use self::pyramid::{check_max_anisotropy, EwaLevels, LevelPair, Plan,
 pub use self::pyramid::{EwaMip, EwaMipOptions};
 pub(crate) use self::sum::{texel_at, texel_index};
 
+/// A seeded stream of numbers in `[0, 1)` for the tests of these files: a 64-bit LCG's high
+/// 24 bits (exact in f32 too).
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f64 / (1u64 << 24) as f64
+    }
+}
+
 use std::sync::Arc;
 
 use crate::error::{Error, Result};

@@ -702,20 +702,12 @@ pub(super) mod avx2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::filter::ewa::uniform;
     use crate::filter::ewa::weights::{Weights, WithProfile};
     use crate::kernel::Kernel;
     use crate::probe::CountingProbe;
     use crate::texture::{Wrap, WrapMode};
     use crate::Image;
-
-    /// A seeded stream of numbers in `[0, 1)` (a 64-bit LCG's high bits).
-    fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f64 / (1u64 << 24) as f64
-        }
-    }
 
     /// The AVX2 weights of both instances, the odd chain of three coefficients (degree at
     /// most 6, the default Gaussian's) and of four (degree 7), equal the four-lane evaluation

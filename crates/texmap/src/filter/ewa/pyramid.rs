@@ -847,11 +847,7 @@ mod tests {
                 glam::Vec4::new(check, (i % 7) as f32 / 7.0, (j % 5) as f32 / 5.0, 1.0)
             })
             .unwrap();
-            let mut state = 3u64;
-            let mut next = move || {
-                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                (state >> 40) as f64 / (1u64 << 24) as f64
-            };
+            let mut next = crate::filter::ewa::uniform(3);
             let bound = u64::from(EwaMip::max_texel_reads(16.0));
             let mut cases = 0;
             for wrap in Wrap::ALL {
@@ -903,11 +899,7 @@ mod tests {
                 glam::Vec4::new(((i / 3 + j / 5) % 2) as f32, (i % 9) as f32 / 9.0, (j % 4) as f32 / 4.0, 1.0)
             })
             .unwrap();
-            let mut state = 11u64;
-            let mut next = move || {
-                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                (state >> 40) as f64 / (1u64 << 24) as f64
-            };
+            let mut next = crate::filter::ewa::uniform(11);
             let mut footprint = || {
                 // Scales from 0.1 (magnified) to 400 texels a pixel (past the coarsest level).
                 let scale = 0.1 * 4000f64.powf(next());

@@ -380,11 +380,8 @@ mod tests {
     /// output is within the stated bound `K` of the texels' range `[0, 1)`.
     #[test]
     fn cancelled_sums_fall_back_to_the_gaussian_and_stay_bounded() {
-        let mut state = 7u64;
-        let mut next = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut uniform = crate::filter::ewa::uniform(7);
+        let mut next = move || uniform() as f32;
         let image = Image::from_fn(16, 16, |_, _| Vec4::new(next(), next(), next(), 1.0)).unwrap();
         let texture = Texture::new(image.clone(), WrapMode::default());
         let kernel = Kernel::CatmullRom;
