@@ -227,6 +227,27 @@ impl Texture {
         WideRows { texels, stride, apron: a, span: span as i32, border_row: self.image.height() }
     }
 
+    /// Where each line of a row walk starts in this level's own texels: row `j`'s first texel
+    /// with the wrap mode along `t` applied, for `j` within `apron` rows of the level (only
+    /// the level's rows under a border along `t`, where other rows are the border colour);
+    /// columns `0..width` as given.
+    pub(crate) fn row_starts(&self, apron: u32) -> RowStarts {
+        let (w, h) = (self.image.width() as i32, self.image.height() as i32);
+        let a = if self.t.wrap == Wrap::Border { 0 } else { apron as i32 };
+        RowStarts::new(-a, h - 1 + a, (0, w - 1), |j| self.t.resolve(j).map(|row| row as i32 * w))
+    }
+
+    /// [`Texture::row_starts`] in the level's widened rows `wide` ([`Texture::wide_rows`]):
+    /// the wrap modes along both axes applied (the border row under a border), for rows
+    /// within `apron` of the level and columns within the rows' apron.
+    pub(crate) fn wide_row_starts(&self, wide: &WideRows, apron: u32) -> RowStarts {
+        let (h, a) = (self.image.height() as i32, apron as i32);
+        let stride = wide.stride as i32;
+        RowStarts::new(-a, h - 1 + a, (-wide.apron, wide.span + wide.apron - 1), |j| {
+            Some(self.wide_row(wide, j) as i32 * stride + wide.apron)
+        })
+    }
+
     /// One period along `s`: the width, twice it for mirror (the width for clamp and border).
     #[inline]
     pub(crate) fn s_span(&self) -> u32 {
@@ -440,6 +461,36 @@ impl WideRows {
     /// Bytes held.
     pub(crate) fn memory_bytes(&self) -> usize {
         self.texels.len() * std::mem::size_of::<Rgba>()
+    }
+}
+
+/// The first texels of a level's rows for the row walk ([`Texture::row_starts`],
+/// [`Texture::wide_row_starts`]): texel `(i, j)` is `texels[starts[j − first] + i]` in the
+/// texels they were made for, for rows `j` in `first..=last` and columns `i` in `columns`,
+/// with the wrap modes applied. Three more entries past `last` (its own again) let four
+/// consecutive rows be loaded from any row.
+#[derive(Clone, Debug)]
+pub(crate) struct RowStarts {
+    pub starts: Vec<i32>,
+    pub first: i32,
+    pub last: i32,
+    pub columns: (i32, i32),
+}
+
+impl RowStarts {
+    /// Rows `first..=last` with their starts from `start` (`None`: not one of the texels'
+    /// rows); `last` is lowered to the row before the first without a start.
+    fn new(first: i32, last: i32, columns: (i32, i32), start: impl Fn(i32) -> Option<i32>) -> Self {
+        let mut starts: Vec<i32> = (first..=last).map_while(start).collect();
+        let last = first + starts.len() as i32 - 1;
+        let end = starts.last().copied().unwrap_or(0);
+        starts.extend([end; 3]);
+        Self { starts, first, last, columns }
+    }
+
+    /// Bytes held.
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.starts.len() * std::mem::size_of::<i32>()
     }
 }
 

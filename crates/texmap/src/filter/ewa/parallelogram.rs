@@ -181,6 +181,24 @@ impl Parallelogram {
         unsafe { avx2::rows(self, &mut avx2::InWindow::new(window, lanes, self), lanes, poly) }
     }
 
+    /// [`Self::rows`] for a walk whose lines `source` gives ([`avx2::Started::new`] for the
+    /// walk's reach): `(Σ w·T, Σ w)`, reporting nothing.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; `lanes` is [`Self::lanes`] and `source` was made for it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) unsafe fn rows_started(
+        &self,
+        mut source: avx2::Started<'_>,
+        lanes: i32,
+        poly: &Short,
+    ) -> (Vec4, f32) {
+        // SAFETY: the caller's promise.
+        unsafe { avx2::rows(self, &mut source, lanes, poly) }
+    }
+
     /// Line `y`'s first texel, `⌈U* − h⌉` (as [`first_inside`]).
     #[inline(always)]
     fn first(&self, y: i32) -> i32 {
@@ -254,7 +272,7 @@ pub(super) mod avx2 {
     use crate::filter::ewa::line::{Line, Pieces, Run, Span};
     use crate::filter::ewa::weights::Short;
     use crate::probe::Probe;
-    use crate::texture::{RawWindow, Rgba, Texture, WideRows};
+    use crate::texture::{RawWindow, Rgba, RowStarts, Texture, WideRows};
 
     /// True when the CPU has AVX2 and FMA (detected once; std caches the answer).
     #[inline(always)]
@@ -429,6 +447,81 @@ pub(super) mod avx2 {
             let offset = row * self.wide.stride + (x0 + self.wide.apron) as usize;
             // SAFETY: `x0` within the bounds, so the `lanes` texels from it lie in the row.
             unsafe { self.wide.texels.as_ptr().add(offset) }.cast::<f32>()
+        }
+    }
+
+    /// Lines through the wrap modes without copying: pointers from the rows' first texels
+    /// ([`RowStarts`]), for walks whose lines leave the level along `t` only (or within its
+    /// widened rows' apron).
+    pub(in crate::filter::ewa) struct Started<'a> {
+        texels: &'a [Rgba],
+        /// From the walk's first line's entry on.
+        starts: &'a [i32],
+        y0: i32,
+        bounds: (i32, i32),
+    }
+
+    impl<'a> Started<'a> {
+        /// The source for a walk over lines `y0..=y1` reaching columns `x0..=x1`
+        /// ([`Parallelogram::reach`] for `lanes`) in `texels`, the texels `starts` was made
+        /// for; `None` unless `starts` covers them all.
+        #[inline(always)]
+        pub(in crate::filter::ewa) fn new(
+            texels: &'a [Rgba],
+            starts: &'a RowStarts,
+            (x0, x1): (i32, i32),
+            (y0, y1): (i32, i32),
+            lanes: i32,
+        ) -> Option<Self> {
+            let (lo, hi) = starts.columns;
+            if !(lo <= x0 && x1 <= hi && starts.first <= y0 && y0 <= y1 && y1 <= starts.last) {
+                return None;
+            }
+            Some(Self {
+                texels,
+                starts: &starts.starts[(y0 - starts.first) as usize..],
+                y0,
+                bounds: (lo, hi - lanes + 1),
+            })
+        }
+    }
+
+    impl Source for Started<'_> {
+        /// First texels that keep a line's lanes inside the covered columns (the walk's reach
+        /// lies inside them with a texel of margin, so the clamp moves no line).
+        #[inline(always)]
+        fn bounds(&self) -> (i32, i32) {
+            self.bounds
+        }
+
+        #[inline(always)]
+        unsafe fn line(&mut self, x0: i32, y: i32, _slot: usize) -> *const f32 {
+            // SAFETY: `y` is one of the walk's lines and `x0` within the bounds, so the
+            // `lanes` texels from it lie in one of the texels' rows.
+            unsafe {
+                let start = *self.starts.get_unchecked((y - self.y0) as usize);
+                self.texels.as_ptr().add((start + x0) as usize).cast::<f32>()
+            }
+        }
+
+        /// The four lines' starts in one load (the entries past the last row repeat it), then
+        /// their texels' offsets in bytes.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        unsafe fn lines(&mut self, x0: __m128i, y: i32, _rest: i32) -> [*const f32; 4] {
+            // SAFETY: `y` is one of the walk's lines, and `starts` holds three entries past
+            // the last one.
+            let starts = unsafe {
+                _mm_loadu_si128(self.starts.as_ptr().add((y - self.y0) as usize).cast::<__m128i>())
+            };
+            let offsets = _mm_add_epi32(starts, x0);
+            let bytes = _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(offsets));
+            let pointers = _mm256_add_epi64(bytes, _mm256_set1_epi64x(self.texels.as_ptr() as i64));
+            let mut p = [std::ptr::null::<f32>(); 4];
+            // SAFETY: four pointers' room; each is a line's first texel (or the last line's),
+            // with the `lanes − 1` after it in the same row.
+            unsafe { _mm256_storeu_si256(p.as_mut_ptr().cast(), pointers) };
+            p
         }
     }
 
@@ -897,6 +990,80 @@ mod tests {
         if avx2::available() {
             // Every line fits the walk's 32 lanes here but the longest ones.
             assert!(walked > 4000, "{walked} walks");
+        }
+    }
+
+    /// Lines through the rows' starts ([`avx2::Started`]) give exactly the sums of the same
+    /// walk's lines copied through the wrap modes ([`avx2::Runs`]), for every wrap mode, from
+    /// the level's own rows (walks across its edges along `t`; under a border along `t` only
+    /// those inside its rows are taken) and from its widened rows (walks across any edge
+    /// within their apron).
+    #[test]
+    fn started_lines_equal_the_copied_runs() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !avx2::available() {
+                eprintln!("no AVX2 and FMA: no started lines");
+                return;
+            }
+            let mut next = uniform(17);
+            let image = Image::from_fn(37, 23, |i, j| {
+                glam::Vec4::new(
+                    (i * 5 % 13) as f32 / 13.0,
+                    (j % 7) as f32 / 7.0,
+                    ((i + 2 * j) % 3) as f32,
+                    1.0,
+                )
+            })
+            .unwrap();
+            let weights = Weights::new(Kernel::default());
+            let poly = weights.short_unsigned().expect("the default Gaussian is a short polynomial");
+            for wrap in Wrap::ALL {
+                let texture =
+                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
+                let wide = texture.wide_rows(64);
+                let own = (texture.image().texels(), texture.row_starts(64));
+                let widened = (&wide.texels[..], texture.wide_row_starts(&wide, 64));
+                let (mut across_t, mut across_s) = (0, 0);
+                for _ in 0..800 {
+                    let (a, b, angle) =
+                        (1.0 + 14.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
+                    let (c, s) = (angle.cos(), angle.sin());
+                    let (m00, m01, m11) = (
+                        a * a * c * c + b * b * s * s,
+                        (a * a - b * b) * c * s,
+                        a * a * s * s + b * b * c * c,
+                    );
+                    let (uc, vc) = (-10.0 + 57.0 * next(), -10.0 + 43.0 * next());
+                    let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
+                    let Some(lanes) = walk.lanes() else { continue };
+                    let reach = walk.reach(lanes);
+                    let outside_t = walk.y0 < 0 || walk.y1 >= 23;
+                    let outside_s = reach.0 < 0 || reach.1 >= 37;
+                    for (k, (texels, starts)) in
+                        [(own.0, &own.1), (widened.0, &widened.1)].into_iter().enumerate()
+                    {
+                        let Some(source) =
+                            avx2::Started::new(texels, starts, reach, (walk.y0, walk.y1), lanes)
+                        else {
+                            continue;
+                        };
+                        let case = format!("{wrap} {k} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
+                        // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is the walk's.
+                        let got = unsafe { walk.rows_started(source, lanes, poly) };
+                        let want =
+                            unsafe { avx2::rows(&walk, &mut avx2::Runs::new(&texture, lanes), lanes, poly) };
+                        assert_eq!(got, want, "{case}");
+                        if k == 0 {
+                            assert!(!outside_s, "{case}: own rows across the edge along s");
+                            assert!(!(outside_t && wrap == Wrap::Border), "{case}: border rows");
+                        }
+                        across_t += usize::from(outside_t);
+                        across_s += usize::from(outside_s);
+                    }
+                }
+                assert!(across_t > 200 && across_s > 200, "{wrap}: {across_t} across t, {across_s} across s");
+            }
         }
     }
 }

@@ -9,7 +9,7 @@ use crate::filter::ellipse::Ellipse;
 #[cfg(target_arch = "x86_64")]
 use crate::filter::ewa::block::Block;
 #[cfg(target_arch = "x86_64")]
-use crate::filter::ewa::parallelogram::Parallelogram;
+use crate::filter::ewa::parallelogram::{avx2::Started, Parallelogram};
 #[cfg(target_arch = "x86_64")]
 use crate::filter::ewa::sum::normalized;
 use crate::filter::ewa::sum::{filtered, texel_at};
@@ -24,7 +24,7 @@ use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVEL
 use crate::probe::Probe;
 #[cfg(target_arch = "x86_64")]
 use crate::texture::RawWindow;
-use crate::texture::{Rgba, Texture, WideRows};
+use crate::texture::{Rgba, RowStarts, Texture, WideRows};
 
 /// Options of [`EwaMip`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -146,6 +146,10 @@ pub(crate) struct EwaLevels {
     /// The widened rows ([`Texture::wide_rows`]) of levels at most [`WIDE_SPAN`] texels wide,
     /// where an ellipse near the horizon covers the level many times over.
     wide: Vec<Option<WideRows>>,
+    /// Each level's rows' first texels for the row walk's lines across its edges along `t`
+    /// (in its widened rows where it has them, [`Texture::wide_row_starts`], else in its own
+    /// texels, [`Texture::row_starts`]), with the widened rows.
+    starts: Vec<RowStarts>,
 }
 
 /// Levels at most this wide along `s` (one period) get widened rows: for a square texture
@@ -194,6 +198,7 @@ impl EwaLevels {
             inverse_support2: 1.0 / (support * support),
             past_top_d2: top_d2(top + 1),
             wide: Vec::new(),
+            starts: Vec::new(),
         }
     }
 
@@ -207,7 +212,25 @@ impl EwaLevels {
         };
         self.wide =
             (self.pyramid.levels().iter()).map(|l| fits(l).then(|| l.wide_rows(WIDE_APRON))).collect();
+        self.starts = (self.pyramid.levels().iter().zip(&self.wide))
+            .map(|(level, wide)| match wide {
+                Some(wide) => level.wide_row_starts(wide, WIDE_APRON),
+                None => level.row_starts(WIDE_APRON),
+            })
+            .collect();
         self
+    }
+
+    /// The texels level `l`'s row walks across its edges read, and where its rows start in
+    /// them ([`Self::with_wide_rows`]; `None` without).
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(crate) fn starts(&self, l: usize) -> Option<(&[Rgba], &RowStarts)> {
+        let starts = self.starts.get(l)?;
+        match self.wide(l) {
+            Some(wide) => Some((&wide.texels, starts)),
+            None => Some((self.level(l).image().texels(), starts)),
+        }
     }
 
     /// Level `l`'s widened rows, where it has them.
@@ -216,9 +239,10 @@ impl EwaLevels {
         self.wide.get(l)?.as_ref()
     }
 
-    /// Bytes of the widened rows.
+    /// Bytes of the widened rows and the rows' starts.
     pub(crate) fn wide_bytes(&self) -> usize {
-        self.wide.iter().flatten().map(WideRows::memory_bytes).sum()
+        self.wide.iter().flatten().map(WideRows::memory_bytes).sum::<usize>()
+            + self.starts.iter().map(RowStarts::memory_bytes).sum::<usize>()
     }
 
     pub(crate) fn pyramid(&self) -> &Arc<Pyramid> {
@@ -521,8 +545,8 @@ impl EwaMip {
     }
 
     /// [`Self::level`] out of line, for [`Self::level_avx2`]'s levels that [`Self::fast`]
-    /// declines (walks across a level's edges, overgrown levels, walks past their read cap;
-    /// about one level in fifteen on figure 5): its general dispatch, inlined, made the fast
+    /// declines (walks across a large level's edge along `s`, overgrown levels, walks past
+    /// their read cap; about one level in a hundred on figure 5): its general dispatch, inlined, made the fast
     /// path's function large (a 3.4 KB stack frame) and measurably slower.
     #[cold]
     #[inline(never)]
@@ -560,6 +584,9 @@ enum Fast<'a> {
     Block(Block<'a>),
     /// The row walk inside the level: the walk, its window and lanes.
     Rows(Parallelogram, RawWindow<'a>, i32),
+    /// The row walk across the level's edges along `t`, or within its widened rows: the walk,
+    /// its lines and lanes.
+    Started(Parallelogram, Started<'a>, i32),
 }
 
 impl Filter for EwaMip {
@@ -675,7 +702,8 @@ impl EwaMip {
     /// [`Self::lookup`] compiled for AVX2 and FMA, with the common cases set up directly: for
     /// the default weights (a short polynomial, [`Weights::short_unsigned`]) each level whose
     /// ellipse fits a narrow block inside it is summed there ([`Block`]), and each whose row
-    /// walk lies inside it is walked there ([`Self::fast`]); the rest as [`Self::level`] does.
+    /// walk needs no copied lines is walked directly ([`Self::fast`]); the rest as
+    /// [`Self::level`] does.
     /// The same sums as [`Self::lookup`] (the block's over the same texels with `Q < 1`),
     /// without its general dispatch on weights, sources and wrap modes.
     ///
@@ -725,18 +753,23 @@ impl EwaMip {
             Fast::Rows(walk, window, lanes) => {
                 (walk.reads as u32, unsafe { walk.rows_inside(window, lanes, short) })
             }
+            Fast::Started(walk, source, lanes) => {
+                (walk.reads as u32, unsafe { walk.rows_started(source, lanes, short) })
+            }
         };
         probe.texel_reads(reads);
         probe.multiplies(reads);
         normalized(sum, weight, self.levels.level(l), uc, vc, probe)
     }
 
-    /// Level `l`'s walk for the pair `p` when it stays inside the level as given and reads at
-    /// most its share of the read bound: a [`Block`] of four columns for an ellipse at most
-    /// three texels wide, or of eight for one at most seven wide whose row walk would take
-    /// eight lanes a line, else the row walk [`filtered`] takes there; with the centre
-    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (and for the levels
-    /// [`EwaLevels::scaled`] shrinks).
+    /// Level `l`'s walk for the pair `p` when it reads at most its share of the read bound: a
+    /// [`Block`] of four columns for an ellipse at most three texels wide inside the level as
+    /// given, or of eight for one at most seven wide whose row walk would take eight lanes a
+    /// line, else the row walk [`filtered`] takes there, its lines read straight from the
+    /// level when the walk lies inside it and through the rows' starts ([`Started`]) when it
+    /// crosses the level's edges along `t` only, or anywhere within a small level's widened
+    /// rows; with the centre `(uc, vc)` in texel-centre coordinates. `None` otherwise (walks
+    /// across a large level's edge along `s`; the levels [`EwaLevels::scaled`] shrinks).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn fast(&self, p: &LevelPair, l: usize, role: Role) -> Option<(Fast<'_>, f64, f64)> {
@@ -767,8 +800,13 @@ impl EwaMip {
         (walk.reads <= cap).then_some(())?;
         let lanes = walk.lanes()?;
         let (x0, x1) = walk.reach(lanes);
-        let window = texture.raw_window(x0, x1, walk.y0, walk.y1)?;
-        Some((Fast::Rows(walk, window, lanes), uc, vc))
+        if let Some(window) = texture.raw_window(x0, x1, walk.y0, walk.y1) {
+            return Some((Fast::Rows(walk, window, lanes), uc, vc));
+        }
+        // Across the level's edges: through its rows' starts where they cover the walk.
+        let (texels, starts) = self.levels.starts(l)?;
+        let source = Started::new(texels, starts, (x0, x1), (walk.y0, walk.y1), lanes)?;
+        Some((Fast::Started(walk, source, lanes), uc, vc))
     }
 
     /// One lookup ([`EwaMip`]'s steps).
