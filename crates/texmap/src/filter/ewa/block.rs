@@ -175,6 +175,7 @@ impl<'a> Block<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::filter::ellipse::Axes;
     use crate::filter::ewa::parallelogram::{avx2_available, Parallelogram};
     use crate::filter::ewa::weights::Weights;
     use crate::kernel::Kernel;
@@ -202,12 +203,8 @@ mod tests {
         for _ in 0..4000 {
             // Semi-axes before the reconstruction term up to 3 × 12 texels, any angle.
             let (a, b, angle) = (3.0 * next(), 12.0 * next(), std::f64::consts::PI * next());
-            let (c, s) = (angle.cos(), angle.sin());
-            let m = Ellipse {
-                m00: a * a * c * c + b * b * s * s + 1.0,
-                m01: (a * a - b * b) * c * s,
-                m11: a * a * s * s + b * b * c * c + 1.0,
-            };
+            let m = Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) })
+                .plus_identity();
             let (uc, vc) = (-3.0 + 47.0 * next(), -3.0 + 43.0 * next());
             let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, m.m11.sqrt());
             let (s4, w4, _) =

@@ -795,6 +795,7 @@ pub(super) mod avx2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::filter::ellipse::{Axes, Ellipse};
     use crate::filter::ewa::uniform;
     use crate::filter::ewa::weights::{Weights, WithProfile};
     use crate::kernel::Kernel;
@@ -903,9 +904,8 @@ mod tests {
             let texture = Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
             for _ in 0..400 {
                 let (a, b, angle) = (1.0 + 12.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
-                let (c, s) = (angle.cos(), angle.sin());
-                let (m00, m01, m11) =
-                    (a * a * c * c + b * b * s * s, (a * a - b * b) * c * s, a * a * s * s + b * b * c * c);
+                let Ellipse { m00, m01, m11 } =
+                    Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
                 let (uc, vc) = (-20.0 + 77.0 * next(), -15.0 + 53.0 * next());
                 for rows in [true, false] {
                     let walk = match rows {
@@ -965,9 +965,8 @@ mod tests {
             let wide = texture.wide_rows(64);
             for k in 0..600 {
                 let (a, b, angle) = (1.0 + 12.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
-                let (c, s) = (angle.cos(), angle.sin());
-                let (m00, m01, m11) =
-                    (a * a * c * c + b * b * s * s, (a * a - b * b) * c * s, a * a * s * s + b * b * c * c);
+                let Ellipse { m00, m01, m11 } =
+                    Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
                 // Mostly near the level, some far outside it.
                 let far = if k % 10 == 0 { 300.0 } else { 1.0 };
                 let (uc, vc) = ((-20.0 + 77.0 * next()) * far, (-15.0 + 53.0 * next()) * far);
@@ -1028,12 +1027,8 @@ mod tests {
                 for _ in 0..800 {
                     let (a, b, angle) =
                         (1.0 + 14.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
-                    let (c, s) = (angle.cos(), angle.sin());
-                    let (m00, m01, m11) = (
-                        a * a * c * c + b * b * s * s,
-                        (a * a - b * b) * c * s,
-                        a * a * s * s + b * b * c * c,
-                    );
+                    let Ellipse { m00, m01, m11 } =
+                        Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
                     let (uc, vc) = (-10.0 + 57.0 * next(), -10.0 + 43.0 * next());
                     let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
                     let Some(lanes) = walk.lanes() else { continue };
