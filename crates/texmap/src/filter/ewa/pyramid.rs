@@ -546,8 +546,9 @@ impl EwaMip {
 
     /// [`Self::level`] out of line, for [`Self::level_avx2`]'s levels that [`Self::fast`]
     /// declines (walks across a large level's edge along `s`, overgrown levels, walks past
-    /// their read cap; about one level in a hundred on figure 5): its general dispatch, inlined, made the fast
-    /// path's function large (a 3.4 KB stack frame) and measurably slower.
+    /// their read cap; about one level in a hundred on figure 5): its general dispatch,
+    /// inlined, made the fast path's function large (a 3.4 KB stack frame) and measurably
+    /// slower.
     #[cold]
     #[inline(never)]
     fn level_general<P: Probe>(&self, p: &LevelPair, l: usize, role: Role, probe: &mut P) -> Rgba {
