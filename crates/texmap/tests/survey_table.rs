@@ -54,6 +54,9 @@ fn texel_reads_per_lookup_match_the_survey_time_column() {
 fn structure_memory_matches_the_survey_memory_column() {
     let texture = noise_texture(512, Wrap::Repeat);
     const WIDE: f64 = 22_740.0 / (512.0 * 512.0);
+    // `ewa-mip` also holds each level's rows' starts: `H + 131` four-byte entries a level of
+    // height `H`, 2 333 for the ten levels of a 512² texture (of 16-byte texels).
+    const STARTS: f64 = 4.0 * 2_333.0 / (16.0 * 512.0 * 512.0);
     for (name, lo, hi) in [
         ("point", 1.0, 1.0),
         ("trilinear", 1.33, 1.3334),
@@ -70,7 +73,7 @@ fn structure_memory_matches_the_survey_memory_column() {
         // texels either side: (H + 1)(W + 128) texels each, 22 740 for a 512² texture (0.5%
         // of a 2048² one).
         ("ewa", 1.33, 1.3334 + WIDE),
-        ("ewa-mip", 1.33, 1.3334 + WIDE),
+        ("ewa-mip", 1.33, 1.3334 + WIDE + STARTS),
         ("feline", 1.33, 1.3334),
         ("stochastic", 1.33, 1.3334),
     ] {

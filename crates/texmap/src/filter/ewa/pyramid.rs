@@ -148,7 +148,7 @@ pub(crate) struct EwaLevels {
     wide: Vec<Option<WideRows>>,
     /// Each level's rows' first texels for the row walk's lines across its edges along `t`
     /// (in its widened rows where it has them, [`Texture::wide_row_starts`], else in its own
-    /// texels, [`Texture::row_starts`]), with the widened rows.
+    /// texels, [`Texture::row_starts`]), for `ewa-mip` ([`Self::with_row_starts`]).
     starts: Vec<RowStarts>,
 }
 
@@ -212,7 +212,15 @@ impl EwaLevels {
         };
         self.wide =
             (self.pyramid.levels().iter()).map(|l| fits(l).then(|| l.wide_rows(WIDE_APRON))).collect();
-        self.starts = (self.pyramid.levels().iter().zip(&self.wide))
+        self
+    }
+
+    /// With each level's rows' starts ([`Self::starts`]; in the widened rows where
+    /// [`Self::with_wide_rows`] made them), for `ewa-mip`'s fast path: `H + 131` entries of
+    /// four bytes a level of height `H`.
+    pub(crate) fn with_row_starts(mut self) -> Self {
+        let wide = self.pyramid.levels().iter().enumerate().map(|(l, _)| self.wide(l));
+        self.starts = (self.pyramid.levels().iter().zip(wide))
             .map(|(level, wide)| match wide {
                 Some(wide) => level.wide_row_starts(wide, WIDE_APRON),
                 None => level.row_starts(WIDE_APRON),
@@ -222,7 +230,7 @@ impl EwaLevels {
     }
 
     /// The texels level `l`'s row walks across its edges read, and where its rows start in
-    /// them ([`Self::with_wide_rows`]; `None` without).
+    /// them ([`Self::with_row_starts`]; `None` without).
     #[inline(always)]
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(crate) fn starts(&self, l: usize) -> Option<(&[Rgba], &RowStarts)> {
@@ -471,7 +479,7 @@ impl EwaMip {
         let n = f64::from(options.max_anisotropy);
         let s = weights.support();
         let caps = (level_reads(2.0 * n, 2.0, s), level_reads(n, 1.0, s));
-        let levels = EwaLevels::with_support(pyramid, n, s).with_wide_rows();
+        let levels = EwaLevels::with_support(pyramid, n, s).with_wide_rows().with_row_starts();
         Ok(Self { levels, weights, options: *options, caps })
     }
 
