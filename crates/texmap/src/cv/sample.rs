@@ -42,7 +42,9 @@ impl Mapping for LocalAffine {
 /// into `out[k]` (premultiplied linear RGBA); returns the filter's counted work.
 ///
 /// Lookup `k` is pixel `(k mod 2³², 0)` to filters that seed a generator from the pixel, so
-/// results do not depend on threading. A non-finite footprint gives the texture's border
+/// results do not depend on threading. Entries are looked up two at a time
+/// ([`Filter::sample_pair`], which `ewa-mip` interleaves), with the values and counts of one at
+/// a time. A non-finite footprint gives the texture's border
 /// colour (and counts no lookup), as a pixel with no pre-image does in a warp.
 ///
 /// # Errors
@@ -69,25 +71,47 @@ pub fn sample_batch(
         type Output = CountingProbe;
         fn visit<F: Filter>(self, f: &F) -> CountingProbe {
             let Job { border, uv, jacobians, out } = self;
+            // Lookup `n`'s footprint as the mapping it stands for; `None` where not finite.
+            let local = |n: usize| {
+                let ([u, v], [[du_dx, du_dy], [dv_dx, dv_dy]]) = (uv[n], jacobians[n]);
+                let footprint = Footprint { u, v, du_dx, dv_dx, du_dy, dv_dy };
+                let centre = DVec2::new(f64::from(n as u32) + 0.5, 0.5);
+                footprint.is_finite().then_some(LocalAffine { footprint, centre })
+            };
+            let one = |n: usize, m: Option<LocalAffine>, probe: &mut CountingProbe| match m {
+                Some(m) => {
+                    let value = f.sample(&m.footprint, &Pixel { x: n as u32, y: 0, mapping: &m }, probe);
+                    probe.end_lookup();
+                    value
+                }
+                None => border,
+            };
             out.par_chunks_mut(CHUNK)
                 .enumerate()
                 .map(|(chunk, out)| {
                     let mut probe = CountingProbe::new();
-                    for (k, slot) in out.iter_mut().enumerate() {
-                        let n = chunk * CHUNK + k;
-                        let ([u, v], [[du_dx, du_dy], [dv_dx, dv_dy]]) = (uv[n], jacobians[n]);
-                        let footprint = Footprint { u, v, du_dx, dv_dx, du_dy, dv_dy };
-                        *slot = if footprint.is_finite() {
-                            let x = n as u32;
-                            let mapping =
-                                LocalAffine { footprint, centre: DVec2::new(f64::from(x) + 0.5, 0.5) };
-                            let value =
-                                f.sample(&footprint, &Pixel { x, y: 0, mapping: &mapping }, &mut probe);
-                            probe.end_lookup();
-                            value
-                        } else {
-                            border
-                        };
+                    let (first, len) = (chunk * CHUNK, out.len());
+                    // Two at a time, as the screen-order scan asks ([`Filter::sample_pair`]).
+                    let mut pairs = out.chunks_exact_mut(2);
+                    for (i, pair) in pairs.by_ref().enumerate() {
+                        let n = first + 2 * i;
+                        match (local(n), local(n + 1)) {
+                            (Some(a), Some(b)) => {
+                                let pa = Pixel { x: n as u32, y: 0, mapping: &a };
+                                let pb = Pixel { x: (n + 1) as u32, y: 0, mapping: &b };
+                                let (va, vb) =
+                                    f.sample_pair((&a.footprint, &pa), (&b.footprint, &pb), &mut probe);
+                                (pair[0], pair[1]) = (va, vb);
+                            }
+                            (a, b) => {
+                                pair[0] = one(n, a, &mut probe);
+                                pair[1] = one(n + 1, b, &mut probe);
+                            }
+                        }
+                    }
+                    if let [last] = pairs.into_remainder() {
+                        let n = first + len - 1;
+                        *last = one(n, local(n), &mut probe);
                     }
                     probe
                 })
@@ -104,7 +128,50 @@ pub fn sample_batch(
 mod tests {
     use super::*;
     use crate::filter::FilterKind;
-    use crate::texture::{Image, Texture, WrapMode};
+    use crate::probe::Probe;
+    use crate::texture::{Image, Texture, Wrap, WrapMode};
+
+    #[test]
+    fn paired_lookups_equal_lone_ones() {
+        // ewa-mip interleaves two lookups (`Filter::sample_pair`): a batch, read two at a time,
+        // gives the values and counts of each entry looked up alone (a batch of one), exactly,
+        // over varied minifications, rotations and anisotropies, with non-finite entries
+        // between them and an odd length.
+        let image = Image::from_fn(96, 80, |i, j| {
+            Rgba::new((i as f32 * 0.37).sin(), (j as f32 * 0.21).cos(), ((i * j) % 7) as f32 / 7.0, 1.0)
+        })
+        .unwrap();
+        let texture = Texture::new(image, WrapMode::uniform(Wrap::Repeat));
+        let filter = FilterKind::EwaMip.build(&texture).unwrap();
+        let mut rng = crate::filter::random::PixelRng::new(0, 0, 0, 7);
+        let mut next = || rng.next_f64();
+        let n = 2 * CHUNK + 77;
+        let (mut uv, mut jacobians) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for k in 0..n {
+            let (scale, stretch, angle) =
+                (0.5 + 12.0 * next(), 1.0 + 20.0 * next(), std::f64::consts::TAU * next());
+            let (c, s) = (angle.cos(), angle.sin());
+            let (a, b) = (scale * stretch, scale);
+            let u = if k % 97 == 5 { f32::NAN } else { (200.0 * next() - 50.0) as f32 };
+            uv.push([u, (200.0 * next() - 50.0) as f32]);
+            jacobians.push([[(a * c) as f32, (-b * s) as f32], [(a * s) as f32, (b * c) as f32]]);
+        }
+        let mut batch = vec![Rgba::ZERO; n];
+        let probe = sample_batch(&filter, Rgba::splat(-1.0), &uv, &jacobians, &mut batch).unwrap();
+        let mut alone = CountingProbe::new();
+        for k in 0..n {
+            let mut one = [Rgba::ZERO];
+            let p = sample_batch(&filter, Rgba::splat(-1.0), &uv[k..k + 1], &jacobians[k..k + 1], &mut one)
+                .unwrap();
+            alone.merge(&p);
+            assert_eq!(batch[k], one[0], "entry {k}");
+        }
+        assert_eq!(
+            (probe.lookups, probe.texel_reads, probe.multiplies, probe.max_texel_reads),
+            (alone.lookups, alone.texel_reads, alone.multiplies, alone.max_texel_reads)
+        );
+        assert!(probe.lookups < n as u64 && probe.texel_reads > 10 * probe.lookups);
+    }
 
     #[test]
     fn batches_equal_single_lookups_and_count_them() {
