@@ -219,9 +219,8 @@ impl EwaLevels {
     /// [`Self::with_wide_rows`] made them), for `ewa-mip`'s fast path: `H + 131` entries of
     /// four bytes a level of height `H`.
     pub(crate) fn with_row_starts(mut self) -> Self {
-        let wide = self.pyramid.levels().iter().enumerate().map(|(l, _)| self.wide(l));
-        self.starts = (self.pyramid.levels().iter().zip(wide))
-            .map(|(level, wide)| match wide {
+        self.starts = (self.pyramid.levels().iter().enumerate())
+            .map(|(l, level)| match self.wide(l) {
                 Some(wide) => level.wide_row_starts(wide, WIDE_APRON),
                 None => level.row_starts(WIDE_APRON),
             })
