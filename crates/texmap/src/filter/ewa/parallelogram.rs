@@ -280,21 +280,22 @@ pub(super) mod avx2 {
         is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
     }
 
-    /// A [`Short`] polynomial's coefficients splatted for eight lanes, `E(s²) + s·O(s²)`: with
-    /// `D7` the odd part has all four (degree 7); without it three, its fourth being 0 (degree
-    /// at most 6, the default Gaussian's), one FMA and one register fewer a weight vector.
+    /// A [`Short`] polynomial's coefficients splatted for eight lanes, highest degree first for
+    /// Horner's rule: with `D7` all eight (degree 7); without it seven, the eighth being 0
+    /// (degree at most 6, the default Gaussian's), one FMA fewer a weight vector.
     pub(in crate::filter::ewa) struct Coefficients<const D7: bool> {
-        e: [__m256; 4],
-        o: [__m256; 4],
+        /// `c[k]` is the coefficient of `s^(7 − k)`.
+        c: [__m256; 8],
     }
 
     impl<const D7: bool> Coefficients<D7> {
-        /// `short`'s coefficients; without `D7` its odd part's fourth is not read.
+        /// `short`'s coefficients; without `D7` its degree-7 one is not read.
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub(in crate::filter::ewa) fn new(short: &Short) -> Self {
             let (even, odd) = short.coefficients();
-            Self { e: even.map(|c| _mm256_set1_ps(c)), o: odd.map(|c| _mm256_set1_ps(c)) }
+            let c = [odd[3], even[3], odd[2], even[2], odd[1], even[1], odd[0], even[0]];
+            Self { c: c.map(|c| _mm256_set1_ps(c)) }
         }
     }
 
@@ -306,18 +307,21 @@ pub(super) mod avx2 {
         poly(c, _mm256_fmadd_ps(a2, _mm256_mul_ps(t, t), k2))
     }
 
-    /// The weights `W(s)` of eight texels at `s = 2Q − 1`: one Horner evaluation of
-    /// `E(s²) + s·O(s²)`, 0 where `Q ≥ 1`.
+    /// The weights `W(s)` of eight texels at `s = 2Q − 1`: Horner's rule in `s`, one FMA a
+    /// degree, 0 where `Q ≥ 1`. The same polynomial as [`Short`]'s `E(s²) + s·O(s²)` with a
+    /// multiply fewer (the walks issue more than they wait: two chains of half the length
+    /// measured no faster), up to f32 rounding.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     pub(in crate::filter::ewa) fn poly<const D7: bool>(c: &Coefficients<D7>, s: __m256) -> __m256 {
-        let (e, o) = (&c.e, &c.o);
-        let s2 = _mm256_mul_ps(s, s);
-        let ev = _mm256_fmadd_ps(_mm256_fmadd_ps(_mm256_fmadd_ps(e[3], s2, e[2]), s2, e[1]), s2, e[0]);
-        let top = if D7 { _mm256_fmadd_ps(o[3], s2, o[2]) } else { o[2] };
-        let od = _mm256_fmadd_ps(_mm256_fmadd_ps(top, s2, o[1]), s2, o[0]);
+        let c = &c.c;
+        let top = if D7 { _mm256_fmadd_ps(c[0], s, c[1]) } else { c[1] };
+        let mut p = top;
+        for &ck in &c[2..] {
+            p = _mm256_fmadd_ps(p, s, ck);
+        }
         let inside = _mm256_cmp_ps::<_CMP_LT_OQ>(s, _mm256_set1_ps(1.0));
-        _mm256_and_ps(_mm256_fmadd_ps(s, od, ev), inside)
+        _mm256_and_ps(p, inside)
     }
 
     /// Where [`rows`] reads its lines: `lanes` texels from `(x0, y)`, as f32s.
@@ -708,8 +712,8 @@ pub(super) mod avx2 {
     ///
     /// Per line, in pieces that are slices of the level ([`Pieces`]: the whole line inside it,
     /// two pieces across a repeat period's end, texel by texel past an edge), eight texels at a
-    /// time: their weights from one Horner evaluation of `E(s²) + s·O(s²)` in 256-bit lanes
-    /// (FMA), zero where `Q ≥ 1` or past the piece's end; then each texel times its broadcast
+    /// time: their weights from Horner's rule in `s` ([`poly`]) in 256-bit lanes (FMA), zero
+    /// where `Q ≥ 1` or past the piece's end; then each texel times its broadcast
     /// weight into one of four 128-bit accumulators (lanes past the end read the piece's last
     /// texel again, with weight 0, and report no read). The same weights as [`Short`]'s
     /// four-lane evaluation up to FMA's rounding (an ulp or two).
