@@ -124,8 +124,8 @@ impl Parallelogram {
             probe.texel_reads(reads);
             probe.multiplies(reads);
             let (x0, x1) = self.reach(lanes);
-            // SAFETY (all three): the CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, at
-            // most `RUN_TEXELS`; the window is `lanes + 2` texels wide at least.
+            // SAFETY (all three): the CPU has AVX2 and FMA; `lanes` is 4, 6 or a multiple of 8,
+            // at most `RUN_TEXELS`; the window is `lanes + 2` texels wide at least.
             if let Some(window) = texture.window(x0, x1, self.y0, self.y1) {
                 return Some(unsafe {
                     avx2::rows(self, &mut avx2::InWindow::new(window.raw(), lanes, self), lanes, poly)
@@ -146,7 +146,7 @@ impl Parallelogram {
     }
 
     /// The lanes [`Self::rows`] reads a line with: two lines of four lanes per 256-bit weight
-    /// vector, or whole eight-lane chunks; `None` when there are no lines or a line is longer
+    /// vector, four lines of six in three, or whole eight-lane chunks; `None` when there are no lines or a line is longer
     /// than [`RUN_TEXELS`].
     #[inline(always)]
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
@@ -154,7 +154,11 @@ impl Parallelogram {
         if self.y1 < self.y0 || self.width > RUN_TEXELS as i32 {
             return None;
         }
-        Some(if self.width <= 4 { 4 } else { (self.width + 7) & !7 })
+        Some(match self.width {
+            ..=4 => 4,
+            5 | 6 => 6,
+            w => (w + 7) & !7,
+        })
     }
 
     /// The texels `x0..=x1` the row walk's lines of `lanes` texels reach: a line's first texel
@@ -571,12 +575,13 @@ pub(super) mod avx2 {
     /// the `k`-th load. Each pair of texels times its weights goes into one of four
     /// accumulators. Lanes past the line's span are outside the ellipse (`t > h`, so `Q > 1`)
     /// and weigh 0. With `lanes = 4` two lines share one weight evaluation (lines past the last
-    /// one read it again at `k2 = ∞`, weight 0); otherwise each line is `lanes / 8` chunks of
-    /// eight.
+    /// one read it again at `k2 = ∞`, weight 0); with `lanes = 6` four lines' three loads each
+    /// share three (lines five and six texels wide: eight lanes would waste a quarter of the
+    /// weights and loads); otherwise each line is `lanes / 8` chunks of eight.
     ///
     /// # Safety
-    /// The CPU has AVX2 and FMA; `lanes` is 4 or a multiple of 8, and `source` gives that many
-    /// texels a line.
+    /// The CPU has AVX2 and FMA; `lanes` is 4, 6 or a multiple of 8, and `source` gives that
+    /// many texels a line.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     pub(super) unsafe fn rows<S: Source>(
@@ -650,6 +655,37 @@ pub(super) mod avx2 {
                     let w = weights(&c, a2, t, _mm256_permute_ps::<0xEE>(k2));
                     weight = _mm256_add_ps(weight, w);
                     unsafe { accumulate(&mut acc, w, [p[2], p[3], p[2].add(8), p[3].add(8)]) };
+                }
+            } else if lanes == 6 {
+                // Four lines of three loads (two texels each) in three weight vectors: vector
+                // `v`'s loads are the step's loads 4v..4v + 4, load `j` texels 2(j mod 3) and
+                // 2(j mod 3) + 1 of line ⌊j/3⌋, in lanes `k` and `k + 4` for `j = 4v + k`.
+                let (t0, k2) = (_mm256_castps128_ps256(t0), _mm256_castps128_ps256(k2));
+                let lines = [
+                    _mm256_setr_epi32(0, 0, 0, 1, 0, 0, 0, 1),
+                    _mm256_setr_epi32(1, 1, 2, 2, 1, 1, 2, 2),
+                    _mm256_setr_epi32(2, 3, 3, 3, 2, 3, 3, 3),
+                ];
+                let offsets = [
+                    _mm256_setr_ps(0.0, 2.0, 4.0, 0.0, 1.0, 3.0, 5.0, 1.0),
+                    _mm256_setr_ps(2.0, 4.0, 0.0, 2.0, 3.0, 5.0, 1.0, 3.0),
+                    _mm256_setr_ps(4.0, 0.0, 2.0, 4.0, 5.0, 1.0, 3.0, 5.0),
+                ];
+                // SAFETY (all): within the lines' six texels.
+                let loads = unsafe {
+                    [
+                        [p[0], p[0].add(8), p[0].add(16), p[1]],
+                        [p[1].add(8), p[1].add(16), p[2], p[2].add(8)],
+                        [p[2].add(16), p[3], p[3].add(8), p[3].add(16)],
+                    ]
+                };
+                // Lines past y1 weigh nothing (k2 = ∞): a vector of them alone is skipped.
+                let vectors = if rest >= 4 { 3 } else { (3 * rest as usize).div_ceil(4) };
+                for v in 0..vectors {
+                    let t = _mm256_add_ps(_mm256_permutevar8x32_ps(t0, lines[v]), offsets[v]);
+                    let w = weights(&c, a2, t, _mm256_permutevar8x32_ps(k2, lines[v]));
+                    weight = _mm256_add_ps(weight, w);
+                    unsafe { accumulate(&mut acc, w, loads[v]) };
                 }
             } else {
                 // Texels 0, 2, 4, 6 in lanes 0..4, 1, 3, 5, 7 in lanes 4..8.
@@ -964,6 +1000,8 @@ mod tests {
         }
         let weights = Weights::new(Kernel::default());
         let (mut walked, mut cases) = (0, 0);
+        // Walks with lines of four lanes, six, and whole eight-lane chunks.
+        let mut by_lanes = [0; 3];
         for wrap in Wrap::ALL {
             let texture = Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
             let wide = texture.wide_rows(64);
@@ -981,6 +1019,11 @@ mod tests {
                     cases += 1;
                     let Some((s, w, reads)) = rows else { continue };
                     walked += 1;
+                    by_lanes[match walk.lanes() {
+                        Some(4) => 0,
+                        Some(6) => 1,
+                        _ => 2,
+                    }] += 1;
                     let case = format!("{wrap} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
                     assert_eq!(reads as f64, walk.reads, "{case}: reads");
                     assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
@@ -993,6 +1036,7 @@ mod tests {
         if avx2::available() {
             // Every line fits the walk's 32 lanes here but the longest ones.
             assert!(walked > 4000, "{walked} walks");
+            assert!(by_lanes.iter().all(|&n| n > 400), "walks by lanes (4, 6, 8k): {by_lanes:?}");
         }
     }
 
