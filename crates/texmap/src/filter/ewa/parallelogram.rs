@@ -146,8 +146,8 @@ impl Parallelogram {
     }
 
     /// The lanes [`Self::rows`] reads a line with: two lines of four lanes per 256-bit weight
-    /// vector, four lines of six in three, or whole eight-lane chunks; `None` when there are no lines or a line is longer
-    /// than [`RUN_TEXELS`].
+    /// vector, four lines of six in three, or whole eight-lane chunks; `None` when there are no
+    /// lines or a line is longer than [`RUN_TEXELS`].
     #[inline(always)]
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(super) fn lanes(&self) -> Option<i32> {
