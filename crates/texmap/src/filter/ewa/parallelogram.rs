@@ -319,8 +319,7 @@ pub(super) mod avx2 {
     #[inline]
     pub(in crate::filter::ewa) fn poly<const D7: bool>(c: &Coefficients<D7>, s: __m256) -> __m256 {
         let c = &c.c;
-        let top = if D7 { _mm256_fmadd_ps(c[0], s, c[1]) } else { c[1] };
-        let mut p = top;
+        let mut p = if D7 { _mm256_fmadd_ps(c[0], s, c[1]) } else { c[1] };
         for &ck in &c[2..] {
             p = _mm256_fmadd_ps(p, s, ck);
         }
