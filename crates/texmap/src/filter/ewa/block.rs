@@ -115,33 +115,31 @@ impl<'a> Block<'a> {
         // SAFETY: the window's first texel is `(x0, y0)`.
         let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
         let stride = 4 * w.stride;
-        let (b, c) = (_mm256_set1_ps(self.b), _mm256_set1_ps(self.c));
-        let one = _mm256_set1_ps(1.0);
+        let c = _mm256_set1_ps(self.c);
         let mut acc = [_mm256_setzero_ps(); 4];
         let mut weight = _mm256_setzero_ps();
-        // s = dx·(a·dx + b·dy) + (c·dy² − 1) and the weights.
-        let weights = |dx: __m256, adx: __m256, dy: __m256| {
-            poly(
-                &coefficients,
-                _mm256_fmadd_ps(
-                    dx,
-                    _mm256_fmadd_ps(b, dy, adx),
-                    _mm256_fmsub_ps(c, _mm256_mul_ps(dy, dy), one),
-                ),
-            )
+        // s = (a·dx² − 1) + dy·(b·dx + c·dy): the columns' terms `ax` and `bx` are set once, so
+        // the loops hold few vectors beside the coefficients (more made the register allocator
+        // shuffle them every row).
+        let columns = |dx: __m256| {
+            let (a, b) = (_mm256_set1_ps(self.a), _mm256_set1_ps(self.b));
+            (_mm256_fmsub_ps(_mm256_mul_ps(a, dx), dx, _mm256_set1_ps(1.0)), _mm256_mul_ps(b, dx))
+        };
+        let weights = |(ax, bx): (__m256, __m256), dy: __m256| {
+            poly(&coefficients, _mm256_fmadd_ps(dy, _mm256_fmadd_ps(c, dy, bx), ax))
         };
         if self.columns == 4 {
             let dx = _mm256_add_ps(
                 _mm256_set1_ps(self.fx),
                 _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0),
             );
-            let adx = _mm256_mul_ps(_mm256_set1_ps(self.a), dx);
+            let x = columns(dx);
             let mut dy = _mm256_add_ps(
                 _mm256_set1_ps(self.fy),
                 _mm256_setr_ps(0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0),
             );
             for pair in 0..((self.rows + 1) / 2) as usize {
-                let w = weights(dx, adx, dy);
+                let w = weights(x, dy);
                 weight = _mm256_add_ps(weight, w);
                 dy = _mm256_add_ps(dy, _mm256_set1_ps(2.0));
                 // SAFETY: rows `2·pair` and `2·pair + 1` of the window, texels 0..4 of each.
@@ -155,12 +153,12 @@ impl<'a> Block<'a> {
                 _mm256_set1_ps(self.fx),
                 _mm256_setr_ps(0.0, 2.0, 4.0, 6.0, 1.0, 3.0, 5.0, 7.0),
             );
-            let adx = _mm256_mul_ps(_mm256_set1_ps(self.a), dx);
+            let x = columns(dx);
             let mut dy = _mm256_set1_ps(self.fy);
             for row in 0..self.rows as usize {
-                let w = weights(dx, adx, dy);
+                let w = weights(x, dy);
                 weight = _mm256_add_ps(weight, w);
-                dy = _mm256_add_ps(dy, one);
+                dy = _mm256_add_ps(dy, _mm256_set1_ps(1.0));
                 // SAFETY: row `row` of the window, texels 0..8.
                 unsafe {
                     let p = first.add(row * stride);

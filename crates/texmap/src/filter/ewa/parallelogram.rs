@@ -180,9 +180,9 @@ impl Parallelogram {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    pub(super) unsafe fn rows_inside(&self, window: RawWindow<'_>, lanes: i32, poly: &Short) -> (Vec4, f32) {
+    pub(super) unsafe fn rows_inside(&self, window: &RawWindow<'_>, lanes: i32, poly: &Short) -> (Vec4, f32) {
         // SAFETY: the caller's promise.
-        unsafe { avx2::rows(self, &mut avx2::InWindow::new(window, lanes, self), lanes, poly) }
+        unsafe { avx2::rows(self, &mut avx2::InWindow::new(*window, lanes, self), lanes, poly) }
     }
 
     /// [`Self::rows`] for a walk whose lines `source` gives ([`avx2::Started::new`] for the
@@ -195,12 +195,12 @@ impl Parallelogram {
     #[inline]
     pub(super) unsafe fn rows_started(
         &self,
-        mut source: avx2::Started<'_>,
+        source: &avx2::Started<'_>,
         lanes: i32,
         poly: &Short,
     ) -> (Vec4, f32) {
         // SAFETY: the caller's promise.
-        unsafe { avx2::rows(self, &mut source, lanes, poly) }
+        unsafe { avx2::rows(self, &mut { *source }, lanes, poly) }
     }
 
     /// Line `y`'s first texel, `⌈U* − h⌉` (as [`first_inside`]).
@@ -460,6 +460,7 @@ pub(super) mod avx2 {
     /// Lines through the wrap modes without copying: pointers from the rows' first texels
     /// ([`RowStarts`]), for walks whose lines leave the level along `t` only (or within its
     /// widened rows' apron).
+    #[derive(Clone, Copy)]
     pub(in crate::filter::ewa) struct Started<'a> {
         texels: &'a [Rgba],
         /// From the walk's first line's entry on.
@@ -596,7 +597,8 @@ pub(super) mod avx2 {
         }
     }
 
-    /// [`rows`] with [`Coefficients`]`<D7>`.
+    /// [`rows`] with [`Coefficients`]`<D7>`, for `lanes` of 4, 6 or a multiple of 8 each
+    /// compiled apart ([`Steps`]).
     ///
     /// # Safety
     /// As [`rows`].
@@ -608,111 +610,175 @@ pub(super) mod avx2 {
         lanes: i32,
         poly: &Short,
     ) -> (Vec4, f32) {
-        let c = Coefficients::<D7>::new(poly);
-        let a2 = _mm256_set1_ps(walk.a2);
-        // Line y's first texel is ⌊U* − h + ½⌉ = ⌊start + slope·V⌉, and t0 = x0 − start − slope·V + shift.
-        let start = _mm256_set1_pd(walk.xc - walk.half_chord + 0.5);
-        let shift = _mm256_set1_pd(0.5 - walk.half_chord);
-        let slope = _mm256_set1_pd(walk.slope);
-        let (scale, one) = (_mm256_set1_pd(2.0 * walk.inv_myy), _mm256_set1_pd(1.0));
+        // SAFETY (all): the caller's promise.
+        match lanes {
+            4 => unsafe { rows_of::<S, D7, 4>(walk, source, lanes, poly) },
+            6 => unsafe { rows_of::<S, D7, 6>(walk, source, lanes, poly) },
+            _ => unsafe { rows_of::<S, D7, 8>(walk, source, lanes, poly) },
+        }
+    }
+
+    /// What every four-line step of a row walk shares: the weights' coefficients and the lines'
+    /// set-up in lanes (line `y`'s first texel is `⌊start + slope·V⌉`, `t0 = x0 − start −
+    /// slope·V + shift`, `k2 = scale·V² − 1`, its first texel clamped to `lo..=hi`).
+    struct Steps<const D7: bool> {
+        c: Coefficients<D7>,
+        a2: __m256,
+        start: __m256d,
+        shift: __m256d,
+        slope: __m256d,
+        scale: __m256d,
+        lo: __m128i,
+        hi: __m128i,
+        /// `lanes` (a multiple of 8 where the walk reads eight-lane chunks).
+        lanes: i32,
+    }
+
+    /// [`rows_with`] for `LANES` of 4, 6 or 8 (any multiple of 8): the steps of four lines,
+    /// then the one with the last lines, where fewer are left.
+    ///
+    /// # Safety
+    /// As [`rows`], with `LANES` the walk's `lanes` (8 for any multiple of 8).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn rows_of<S: Source, const D7: bool, const LANES: i32>(
+        walk: &Parallelogram,
+        source: &mut S,
+        lanes: i32,
+        poly: &Short,
+    ) -> (Vec4, f32) {
         let (lo, hi) = source.bounds();
-        let (lo, hi) = (_mm_set1_epi32(lo), _mm_set1_epi32(hi));
+        let k = Steps::<D7> {
+            c: Coefficients::<D7>::new(poly),
+            a2: _mm256_set1_ps(walk.a2),
+            start: _mm256_set1_pd(walk.xc - walk.half_chord + 0.5),
+            shift: _mm256_set1_pd(0.5 - walk.half_chord),
+            slope: _mm256_set1_pd(walk.slope),
+            scale: _mm256_set1_pd(2.0 * walk.inv_myy),
+            lo: _mm_set1_epi32(lo),
+            hi: _mm_set1_epi32(hi),
+            lanes,
+        };
         let mut dy =
             _mm256_add_pd(_mm256_set1_pd(f64::from(walk.y0) - walk.yc), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
         let mut acc = [_mm256_setzero_ps(); 4];
         let mut weight = _mm256_setzero_ps();
+        let lines = walk.y1 - walk.y0 + 1;
         let mut y = walk.y0;
-        while y <= walk.y1 {
-            // Lines y to y + 3: x0 (clamped), t0 and k2.
-            let rest = walk.y1 - y + 1;
-            let first = _mm256_fmadd_pd(slope, dy, start);
-            let x0 = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(first), lo), hi);
-            let t0 = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), first), shift));
-            let mut k2 = _mm256_cvtpd_ps(_mm256_fmsub_pd(_mm256_mul_pd(dy, dy), scale, one));
+        // SAFETY (both): the lines are the walk's, in order.
+        for _ in 0..lines / 4 {
+            unsafe { step::<S, D7, LANES, false>(&k, source, y, 4, dy, &mut acc, &mut weight) };
             dy = _mm256_add_pd(dy, _mm256_set1_pd(4.0));
-            if rest < 4 {
-                // Lines past y1 weigh nothing.
-                let past =
-                    _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(rest - 1)));
-                k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
-            }
-            // SAFETY: the lines are the walk's, `x0` clamped.
-            let p = unsafe { source.lines(x0, y, rest) };
-            if lanes == 4 {
-                // Lanes 0..4 hold texels 0, 0, 2, 2 of the first and the second line in turn,
-                // lanes 4..8 texels 1, 1, 3, 3: loads (pa, pb, pa + 2, pb + 2) get lanes
-                // (0|4, 1|5, 2|6, 3|7), and a line pair's t0 and k2 are one in-lane shuffle.
-                let offsets = _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0);
-                let (t0, k2) = (_mm256_set_m128(t0, t0), _mm256_set_m128(k2, k2));
-                let t = _mm256_add_ps(_mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(t0))), offsets);
-                let w = weights(&c, a2, t, _mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(k2))));
-                weight = _mm256_add_ps(weight, w);
-                // SAFETY (both): within the lines' four texels.
-                unsafe { accumulate(&mut acc, w, [p[0], p[1], p[0].add(8), p[1].add(8)]) };
-                if rest > 2 {
-                    let t = _mm256_add_ps(_mm256_permute_ps::<0xEE>(t0), offsets);
-                    let w = weights(&c, a2, t, _mm256_permute_ps::<0xEE>(k2));
-                    weight = _mm256_add_ps(weight, w);
-                    unsafe { accumulate(&mut acc, w, [p[2], p[3], p[2].add(8), p[3].add(8)]) };
-                }
-            } else if lanes == 6 {
-                // Four lines of three loads (two texels each) in three weight vectors: vector
-                // `v`'s loads are the step's loads 4v..4v + 4, load `j` texels 2(j mod 3) and
-                // 2(j mod 3) + 1 of line ⌊j/3⌋, in lanes `k` and `k + 4` for `j = 4v + k`.
-                let (t0, k2) = (_mm256_castps128_ps256(t0), _mm256_castps128_ps256(k2));
-                let lines = [
-                    _mm256_setr_epi32(0, 0, 0, 1, 0, 0, 0, 1),
-                    _mm256_setr_epi32(1, 1, 2, 2, 1, 1, 2, 2),
-                    _mm256_setr_epi32(2, 3, 3, 3, 2, 3, 3, 3),
-                ];
-                let offsets = [
-                    _mm256_setr_ps(0.0, 2.0, 4.0, 0.0, 1.0, 3.0, 5.0, 1.0),
-                    _mm256_setr_ps(2.0, 4.0, 0.0, 2.0, 3.0, 5.0, 1.0, 3.0),
-                    _mm256_setr_ps(4.0, 0.0, 2.0, 4.0, 5.0, 1.0, 3.0, 5.0),
-                ];
-                // SAFETY (all): within the lines' six texels.
-                let loads = unsafe {
-                    [
-                        [p[0], p[0].add(8), p[0].add(16), p[1]],
-                        [p[1].add(8), p[1].add(16), p[2], p[2].add(8)],
-                        [p[2].add(16), p[3], p[3].add(8), p[3].add(16)],
-                    ]
-                };
-                // Lines past y1 weigh nothing (k2 = ∞): a vector of them alone is skipped.
-                let vectors = if rest >= 4 { 3 } else { (3 * rest as usize).div_ceil(4) };
-                for v in 0..vectors {
-                    let t = _mm256_add_ps(_mm256_permutevar8x32_ps(t0, lines[v]), offsets[v]);
-                    let w = weights(&c, a2, t, _mm256_permutevar8x32_ps(k2, lines[v]));
-                    weight = _mm256_add_ps(weight, w);
-                    unsafe { accumulate(&mut acc, w, loads[v]) };
-                }
-            } else {
-                // Texels 0, 2, 4, 6 in lanes 0..4, 1, 3, 5, 7 in lanes 4..8.
-                let offsets = _mm256_setr_ps(0.0, 2.0, 4.0, 6.0, 1.0, 3.0, 5.0, 7.0);
-                let (mut starts, mut constants) = ([0f32; 4], [0f32; 4]);
-                // SAFETY: four f32s each.
-                unsafe {
-                    _mm_storeu_ps(starts.as_mut_ptr(), t0);
-                    _mm_storeu_ps(constants.as_mut_ptr(), k2);
-                }
-                for (k, &p) in p.iter().enumerate().take(rest.min(4) as usize) {
-                    let k2 = _mm256_set1_ps(constants[k]);
-                    let mut t = _mm256_add_ps(_mm256_set1_ps(starts[k]), offsets);
-                    for chunk in 0..(lanes / 8) as usize {
-                        let w = weights(&c, a2, t, k2);
-                        weight = _mm256_add_ps(weight, w);
-                        // SAFETY: within the line's texels.
-                        unsafe {
-                            let p = p.add(32 * chunk);
-                            accumulate(&mut acc, w, [p, p.add(8), p.add(16), p.add(24)]);
-                        }
-                        t = _mm256_add_ps(t, _mm256_set1_ps(8.0));
-                    }
-                }
-            }
             y += 4;
         }
+        if lines % 4 != 0 {
+            unsafe { step::<S, D7, LANES, true>(&k, source, y, lines % 4, dy, &mut acc, &mut weight) };
+        }
         totals(&acc, weight)
+    }
+
+    /// One step of [`rows_of`]: lines `y..y + 4` at offsets `dy` from the centre, `rest` of
+    /// them the walk's (4 unless `TAIL`), weighed into `acc` and `weight`.
+    ///
+    /// # Safety
+    /// As [`rows_of`]; `y` is the walk's first line or four after the last step's.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn step<S: Source, const D7: bool, const LANES: i32, const TAIL: bool>(
+        k: &Steps<D7>,
+        source: &mut S,
+        y: i32,
+        rest: i32,
+        dy: __m256d,
+        acc: &mut [__m256; 4],
+        weight: &mut __m256,
+    ) {
+        let (c, a2) = (&k.c, k.a2);
+        // Lines y to y + 3: x0 (clamped), t0 and k2.
+        let first = _mm256_fmadd_pd(k.slope, dy, k.start);
+        let x0 = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(first), k.lo), k.hi);
+        let t0 = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), first), k.shift));
+        let mut k2 = _mm256_cvtpd_ps(_mm256_fmsub_pd(_mm256_mul_pd(dy, dy), k.scale, _mm256_set1_pd(1.0)));
+        if TAIL {
+            // Lines past y1 weigh nothing.
+            let past =
+                _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(rest - 1)));
+            k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
+        }
+        // SAFETY: the lines are the walk's, `x0` clamped.
+        let p = unsafe { source.lines(x0, y, rest) };
+        if LANES == 4 {
+            // Lanes 0..4 hold texels 0, 0, 2, 2 of the first and the second line in turn,
+            // lanes 4..8 texels 1, 1, 3, 3: loads (pa, pb, pa + 2, pb + 2) get lanes
+            // (0|4, 1|5, 2|6, 3|7), and a line pair's t0 and k2 are one in-lane shuffle.
+            let offsets = _mm256_setr_ps(0.0, 0.0, 2.0, 2.0, 1.0, 1.0, 3.0, 3.0);
+            let (t0, k2) = (_mm256_set_m128(t0, t0), _mm256_set_m128(k2, k2));
+            let t = _mm256_add_ps(_mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(t0))), offsets);
+            let w = weights(c, a2, t, _mm256_castpd_ps(_mm256_movedup_pd(_mm256_castps_pd(k2))));
+            *weight = _mm256_add_ps(*weight, w);
+            // SAFETY (both): within the lines' four texels.
+            unsafe { accumulate(acc, w, [p[0], p[1], p[0].add(8), p[1].add(8)]) };
+            if !TAIL || rest > 2 {
+                let t = _mm256_add_ps(_mm256_permute_ps::<0xEE>(t0), offsets);
+                let w = weights(c, a2, t, _mm256_permute_ps::<0xEE>(k2));
+                *weight = _mm256_add_ps(*weight, w);
+                unsafe { accumulate(acc, w, [p[2], p[3], p[2].add(8), p[3].add(8)]) };
+            }
+        } else if LANES == 6 {
+            // Four lines of three loads (two texels each) in three weight vectors: vector
+            // `v`'s loads are the step's loads 4v..4v + 4, load `j` texels 2(j mod 3) and
+            // 2(j mod 3) + 1 of line ⌊j/3⌋, in lanes `k` and `k + 4` for `j = 4v + k`.
+            let (t0, k2) = (_mm256_castps128_ps256(t0), _mm256_castps128_ps256(k2));
+            let lines = [
+                _mm256_setr_epi32(0, 0, 0, 1, 0, 0, 0, 1),
+                _mm256_setr_epi32(1, 1, 2, 2, 1, 1, 2, 2),
+                _mm256_setr_epi32(2, 3, 3, 3, 2, 3, 3, 3),
+            ];
+            let offsets = [
+                _mm256_setr_ps(0.0, 2.0, 4.0, 0.0, 1.0, 3.0, 5.0, 1.0),
+                _mm256_setr_ps(2.0, 4.0, 0.0, 2.0, 3.0, 5.0, 1.0, 3.0),
+                _mm256_setr_ps(4.0, 0.0, 2.0, 4.0, 5.0, 1.0, 3.0, 5.0),
+            ];
+            // SAFETY (all): within the lines' six texels.
+            let loads = unsafe {
+                [
+                    [p[0], p[0].add(8), p[0].add(16), p[1]],
+                    [p[1].add(8), p[1].add(16), p[2], p[2].add(8)],
+                    [p[2].add(16), p[3], p[3].add(8), p[3].add(16)],
+                ]
+            };
+            // Lines past y1 weigh nothing (k2 = ∞): a vector of them alone is skipped.
+            let vectors = if TAIL { (3 * rest as usize).div_ceil(4) } else { 3 };
+            for v in 0..vectors {
+                let t = _mm256_add_ps(_mm256_permutevar8x32_ps(t0, lines[v]), offsets[v]);
+                let w = weights(c, a2, t, _mm256_permutevar8x32_ps(k2, lines[v]));
+                *weight = _mm256_add_ps(*weight, w);
+                unsafe { accumulate(acc, w, loads[v]) };
+            }
+        } else {
+            // Texels 0, 2, 4, 6 in lanes 0..4, 1, 3, 5, 7 in lanes 4..8.
+            let offsets = _mm256_setr_ps(0.0, 2.0, 4.0, 6.0, 1.0, 3.0, 5.0, 7.0);
+            let (mut starts, mut constants) = ([0f32; 4], [0f32; 4]);
+            // SAFETY: four f32s each.
+            unsafe {
+                _mm_storeu_ps(starts.as_mut_ptr(), t0);
+                _mm_storeu_ps(constants.as_mut_ptr(), k2);
+            }
+            for (line, &p) in p.iter().enumerate().take(rest.min(4) as usize) {
+                let k2 = _mm256_set1_ps(constants[line]);
+                let mut t = _mm256_add_ps(_mm256_set1_ps(starts[line]), offsets);
+                for chunk in 0..(k.lanes / 8) as usize {
+                    let w = weights(c, a2, t, k2);
+                    *weight = _mm256_add_ps(*weight, w);
+                    // SAFETY: within the line's texels.
+                    unsafe {
+                        let p = p.add(32 * chunk);
+                        accumulate(acc, w, [p, p.add(8), p.add(16), p.add(24)]);
+                    }
+                    t = _mm256_add_ps(t, _mm256_set1_ps(8.0));
+                }
+            }
+        }
     }
 
     /// Four loads of two texels at `p`, each pair times its weights, lanes `k` and `k + 4` of
@@ -1092,7 +1158,7 @@ mod tests {
                         };
                         let case = format!("{wrap} {k} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
                         // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is the walk's.
-                        let got = unsafe { walk.rows_started(source, lanes, poly) };
+                        let got = unsafe { walk.rows_started(&source, lanes, poly) };
                         let want =
                             unsafe { avx2::rows(&walk, &mut avx2::Runs::new(&texture, lanes), lanes, poly) };
                         assert_eq!(got, want, "{case}");

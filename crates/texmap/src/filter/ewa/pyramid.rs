@@ -660,9 +660,9 @@ impl EwaMip {
         let coarse_a = if two_a { self.fast(&pa, pa.level + 1, Role::Coarse) } else { None };
         let coarse_b = if two_b { self.fast(&pb, pb.level + 1, Role::Coarse) } else { None };
         // SAFETY (both): the CPU has AVX2 and FMA.
-        let va = unsafe { self.finish_avx2(&pa, two_a, fine_a, coarse_a, short, probe) };
+        let va = unsafe { self.finish_avx2(&pa, two_a, &fine_a, &coarse_a, short, probe) };
         probe.end_lookup();
-        let vb = unsafe { self.finish_avx2(&pb, two_b, fine_b, coarse_b, short, probe) };
+        let vb = unsafe { self.finish_avx2(&pb, two_b, &fine_b, &coarse_b, short, probe) };
         probe.end_lookup();
         (va, vb)
     }
@@ -687,8 +687,8 @@ impl EwaMip {
         &self,
         p: &LevelPair,
         two: bool,
-        fine_walk: Option<(Fast<'_>, f64, f64)>,
-        coarse_walk: Option<(Fast<'_>, f64, f64)>,
+        fine_walk: &Option<(Fast<'_>, f64, f64)>,
+        coarse_walk: &Option<(Fast<'_>, f64, f64)>,
         short: &Short,
         probe: &mut P,
     ) -> Rgba {
@@ -733,12 +733,14 @@ impl EwaMip {
         let fine_walk = self.fast(&p, p.level, Role::Fine);
         let coarse_walk = if two { self.fast(&p, p.level + 1, Role::Coarse) } else { None };
         // SAFETY: the CPU has AVX2 and FMA.
-        unsafe { self.finish_avx2(&p, two, fine_walk, coarse_walk, short, probe) }
+        unsafe { self.finish_avx2(&p, two, &fine_walk, &coarse_walk, short, probe) }
     }
 
     /// Level `l` of the pair `p` for [`Self::lookup_avx2`]: its block or row walk inside the
     /// level (`fast`, from [`Self::fast`]), normalized; [`Self::level`] otherwise. Reports the
-    /// texels read, as many multiplies, and one more for the normalization.
+    /// texels read, as many multiplies, and one more for the normalization. (`fast` comes by
+    /// reference: a walk is about 140 bytes, and copying the four of a pair into the calls
+    /// measured about 1% slower.)
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA.
@@ -750,19 +752,20 @@ impl EwaMip {
         p: &LevelPair,
         l: usize,
         role: Role,
-        fast: Option<(Fast<'_>, f64, f64)>,
+        fast: &Option<(Fast<'_>, f64, f64)>,
         short: &Short,
         probe: &mut P,
     ) -> Rgba {
         let Some((fast, uc, vc)) = fast else { return self.level_general(p, l, role, probe) };
+        let (uc, vc) = (*uc, *vc);
         // SAFETY (both): the CPU has AVX2 and FMA; `fast` checked the walk and its window.
         let (reads, (sum, weight)) = match fast {
             Fast::Block(block) => (block.reads(), unsafe { block.sums(short) }),
             Fast::Rows(walk, window, lanes) => {
-                (walk.reads as u32, unsafe { walk.rows_inside(window, lanes, short) })
+                (walk.reads as u32, unsafe { walk.rows_inside(window, *lanes, short) })
             }
             Fast::Started(walk, source, lanes) => {
-                (walk.reads as u32, unsafe { walk.rows_started(source, lanes, short) })
+                (walk.reads as u32, unsafe { walk.rows_started(source, *lanes, short) })
             }
         };
         probe.texel_reads(reads);
