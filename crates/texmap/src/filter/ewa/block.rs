@@ -10,7 +10,7 @@ use std::arch::x86_64::*;
 use glam::Vec4;
 
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::parallelogram::avx2::{accumulate, poly, totals, Coefficients};
+use crate::filter::ewa::parallelogram::avx2::{accumulate, align_frame, poly, totals, Coefficients};
 use crate::filter::ewa::sum::{first_inside, last_inside};
 use crate::filter::ewa::weights::Short;
 use crate::texture::{RawWindow, Texture};
@@ -110,6 +110,7 @@ impl<'a> Block<'a> {
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     unsafe fn sums_with<const D7: bool>(&self, short: &Short) -> (Vec4, f32) {
+        align_frame();
         let coefficients = Coefficients::<D7>::new(short);
         let w = &self.window;
         // SAFETY: the window's first texel is `(x0, y0)`.

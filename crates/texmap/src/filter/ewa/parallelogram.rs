@@ -327,6 +327,20 @@ pub(super) mod avx2 {
         _mm256_and_ps(p, inside)
     }
 
+    /// A stack slot of one cache line, aligned to it.
+    #[repr(C, align(64))]
+    struct LineAligned([u8; 64]);
+
+    /// Makes the function it is inlined into align its stack frame to a cache line, so that the
+    /// 32-byte vectors the walks spill and reload there never straddle two lines. Without it
+    /// the frame is aligned to 16 bytes only, and where it lands depends on the call path: the
+    /// same machine code measured about 10% slower on two threads in one binary than in another.
+    #[inline(always)]
+    pub(in crate::filter::ewa) fn align_frame() {
+        let mut slot = LineAligned([0; 64]);
+        std::hint::black_box(&mut slot);
+    }
+
     /// Where [`rows`] reads its lines: `lanes` texels from `(x0, y)`, as f32s.
     pub(super) trait Source {
         /// The range `x0` is clamped to before [`Source::line`].
@@ -647,6 +661,7 @@ pub(super) mod avx2 {
         lanes: i32,
         poly: &Short,
     ) -> (Vec4, f32) {
+        align_frame();
         let (lo, hi) = source.bounds();
         let k = Steps::<D7> {
             c: Coefficients::<D7>::new(poly),
