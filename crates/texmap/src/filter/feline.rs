@@ -242,6 +242,29 @@ fn layout(fp: &Footprint, max_probes: u32) -> Layout {
     }
 }
 
+/// `e^x` for `x ≤ 0` without libm (whose `expf` took about 7% of a lookup): `2^k · 2^f` with
+/// `k` the integer nearest `x log2 e` (in the exponent bits) and `2^f`, `|f| ≤ ½`, from its
+/// Taylor polynomial of degree 6; within 1e-6 relative for `x ≥ −8` and 5e-6 down to −87 (the
+/// f32 rounding of `x log2 e`). 0 below −87 (near f32's least normal number), and for NaN.
+#[inline(always)]
+fn exp_neg(x: f32) -> f32 {
+    // 1.5·2^23: adding it rounds an f32 below 2^22 in magnitude to an integer.
+    const MAGIC: f32 = 12_582_912.0;
+    const LN2: f32 = std::f32::consts::LN_2;
+    // (Also 0 for NaN.)
+    if x.is_nan() || x < -87.0 {
+        return 0.0;
+    }
+    let t = x.min(0.0) * std::f32::consts::LOG2_E;
+    let r = t + MAGIC;
+    let k = r.to_bits() as i32 - MAGIC.to_bits() as i32;
+    let f = t - (r - MAGIC);
+    let y = f * LN2;
+    let p = 1.0
+        + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0))))));
+    p * f32::from_bits(((k + 127) as u32) << 23)
+}
+
 impl Filter for Feline {
     #[inline]
     fn sample<M: Mapping + ?Sized, P: Probe>(
@@ -269,7 +292,7 @@ impl Filter for Feline {
         // multiplies by ρ = exp(−4β(j + 1)), and ρ itself by exp(−8β): one exp per lookup.
         let beta = self.options.alpha * spread * spread / ((count - 1) * (count - 1)) as f32;
         let (j0, pairs) = (((count - 1) & 1) as f32, count / 2);
-        let half_step = (-4.0 * beta).exp();
+        let half_step = exp_neg(-4.0 * beta);
         let step = half_step * half_step;
         let mut ratio = if j0 == 0.0 { half_step } else { step };
         let (mut w, mut j) = (1.0, j0);
@@ -346,6 +369,25 @@ mod tests {
             let l = layout(&f, 16);
             assert!(l.major_squared == f32::INFINITY && l.radius_squared == f32::INFINITY, "{f:?}: {l:?}");
         }
+    }
+
+    /// The weights' exponential follows the exact one within its stated accuracy over its
+    /// range and is 0 past it.
+    #[test]
+    fn exp_neg_follows_libm() {
+        let mut worst = [0.0f64; 2];
+        for k in 0..=200_000 {
+            let x = -87.0 * k as f32 / 200_000.0;
+            let want = f64::from(x).exp();
+            let error = (f64::from(exp_neg(x)) - want).abs() / want;
+            let near = usize::from(x >= -8.0);
+            worst[near] = worst[near].max(error);
+        }
+        assert!(worst[1] < 1e-6 && worst[0] < 5e-6, "{worst:?}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert_eq!(exp_neg(-88.0), 0.0);
+        assert_eq!(exp_neg(f32::NEG_INFINITY), 0.0);
+        assert_eq!(exp_neg(f32::NAN), 0.0);
     }
 
     #[test]
