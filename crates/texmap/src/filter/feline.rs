@@ -8,7 +8,7 @@ use std::sync::Arc;
 use glam::Vec4;
 
 use crate::error::{Error, Result};
-use crate::filter::mip::trilinear_between;
+use crate::filter::mip::{trilinear_between, MAGIC};
 use crate::filter::{Filter, LevelMeasure, Pixel, Trilinear};
 use crate::kernel::Kernel;
 use crate::mapping::{Footprint, Mapping};
@@ -243,15 +243,12 @@ fn layout(fp: &Footprint, max_probes: u32) -> Layout {
 }
 
 /// `e^x` for `x ≤ 0` without libm (whose `expf` took about 7% of a lookup): `2^k · 2^f` with
-/// `k` the integer nearest `x log2 e` (in the exponent bits) and `2^f`, `|f| ≤ ½`, from its
+/// `k` the integer nearest `x log2 e` (rounded by [`MAGIC`], put in the exponent bits) and `2^f`, `|f| ≤ ½`, from its
 /// Taylor polynomial of degree 6; within 1e-6 relative for `x ≥ −8` and 5e-6 down to −87 (the
 /// f32 rounding of `x log2 e`). 0 below −87 (near f32's least normal number), and for NaN.
 #[inline(always)]
 fn exp_neg(x: f32) -> f32 {
-    // 1.5·2^23: adding it rounds an f32 below 2^22 in magnitude to an integer.
-    const MAGIC: f32 = 12_582_912.0;
     const LN2: f32 = std::f32::consts::LN_2;
-    // (Also 0 for NaN.)
     if x.is_nan() || x < -87.0 {
         return 0.0;
     }

@@ -225,7 +225,7 @@ pub(crate) fn top_d2(top: usize) -> f32 {
 
 /// `1.5·2^23`: adding it rounds an `f32` below `2^22` in magnitude to an integer, which its
 /// low mantissa bits then hold.
-const MAGIC: f32 = 12_582_912.0;
+pub(crate) const MAGIC: f32 = 12_582_912.0;
 
 /// Texel coordinates are clamped to `±2^22`, the range where [`MAGIC`] rounds exactly.
 /// Periodic axes are reduced to one period first ([`Periods::reduce`]), so the clamp only
