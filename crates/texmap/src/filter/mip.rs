@@ -170,10 +170,17 @@ fn exponent(x: f32) -> i32 {
 
 /// `log2 m` for `m = 1 + t` in `[1, 2)`, within 2e-5: a degree-5 polynomial fitted here,
 /// exact at `t = 0`, monotone, and `1 + 7e-8` as `t → 1`.
+///
+/// With `FMA` each step is a fused multiply-add (half the latency; for callers compiled with
+/// FMA, where `mul_add` is one instruction rather than a libm call), equal up to rounding.
 #[inline(always)]
-fn log2_mantissa(t: f32) -> f32 {
+fn log2_mantissa<const FMA: bool>(t: f32) -> f32 {
     const C: [f32; 5] = [1.441_917_1, -0.709_096_4, 0.415_605_93, -0.193_575_56, 0.045_149];
-    t * (C[0] + t * (C[1] + t * (C[2] + t * (C[3] + t * C[4]))))
+    if FMA {
+        t * t.mul_add(t.mul_add(t.mul_add(t.mul_add(C[4], C[3]), C[2]), C[1]), C[0])
+    } else {
+        t * (C[0] + t * (C[1] + t * (C[2] + t * (C[3] + t * C[4]))))
+    }
 }
 
 /// The mantissa of positive normal `x` minus one, in `[0, 1)`.
@@ -199,6 +206,13 @@ pub(crate) fn nearest_level(d2: f32, top: usize) -> usize {
 /// do not wait for the polynomial that gives the fraction.
 #[inline(always)]
 pub(crate) fn fractional_level(d2: f32, top: usize, top_d2: f32) -> (usize, f32) {
+    fractional_level_with::<false>(d2, top, top_d2)
+}
+
+/// [`fractional_level`], its polynomial in fused multiply-adds with `FMA` (see
+/// [`log2_mantissa`]).
+#[inline(always)]
+pub(crate) fn fractional_level_with<const FMA: bool>(d2: f32, top: usize, top_d2: f32) -> (usize, f32) {
     if d2.is_nan() || d2 <= 1.0 {
         return (0, 0.0);
     }
@@ -208,7 +222,7 @@ pub(crate) fn fractional_level(d2: f32, top: usize, top_d2: f32) -> (usize, f32)
     // 1 < d² < 4^top: e ∈ [0, 2·top − 1], so l < top.
     let e = exponent(d2);
     let l = ((e >> 1) as usize).min(top.saturating_sub(1));
-    (l, 0.5 * ((e & 1) as f32 + log2_mantissa(mantissa_fraction(d2))))
+    (l, 0.5 * ((e & 1) as f32 + log2_mantissa::<FMA>(mantissa_fraction(d2))))
 }
 
 /// `4^top` in f32 (`top < MAX_LEVELS`, so at most 2^30).
@@ -231,7 +245,7 @@ pub(crate) const MAGIC: f32 = 12_582_912.0;
 /// Periodic axes are reduced to one period first ([`Periods::reduce`]), so the clamp only
 /// moves clamp and border axes, which read the same texels anywhere that far out (and
 /// periodic coordinates beyond `2^22` periods, where f32 no longer holds the texel anyway).
-const LIMIT: f32 = 4_194_304.0;
+pub(crate) const LIMIT: f32 = 4_194_304.0;
 
 /// The integers held by lanes of `r = x + MAGIC`.
 #[inline(always)]
@@ -496,9 +510,11 @@ impl Filter for Trilinear {
 impl Trilinear {
     /// Level `l` and weight `f ∈ [0, 1]` of level `l + 1` for a probe of squared diameter `d2`
     /// in level-0 texels (`λ = ½·log2 d2` clamped to the pyramid, as [`fractional_level`]).
+    ///
+    /// With `FMA`, the fraction's polynomial in fused multiply-adds ([`fractional_level_with`]).
     #[inline(always)]
-    pub(crate) fn probe_level(&self, d2: f32) -> (usize, f32) {
-        fractional_level(d2, self.levels.top, self.levels.top_d2)
+    pub(crate) fn probe_level<const FMA: bool>(&self, d2: f32) -> (usize, f32) {
+        fractional_level_with::<FMA>(d2, self.levels.top, self.levels.top_d2)
     }
 
     /// Level-0 point `(u, v)` in the texel coordinates of levels `l` and `l + 1`: lanes
@@ -545,7 +561,7 @@ mod tests {
 
     /// `log2 x` for positive normal `x` as the filters compute it.
     fn log2_approx(x: f32) -> f32 {
-        exponent(x) as f32 + log2_mantissa(mantissa_fraction(x))
+        exponent(x) as f32 + log2_mantissa::<false>(mantissa_fraction(x))
     }
 
     #[test]
