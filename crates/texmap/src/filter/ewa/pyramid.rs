@@ -16,7 +16,7 @@ use crate::filter::ewa::sum::{filtered, texel_at};
 #[cfg(target_arch = "x86_64")]
 use crate::filter::ewa::weights::Short;
 use crate::filter::ewa::weights::Weights;
-use crate::filter::mip::{fractional_level, top_d2, Periods};
+use crate::filter::mip::{fractional_level_with, top_d2, Periods};
 use crate::filter::{Filter, Pixel};
 use crate::kernel::Kernel;
 use crate::mapping::{Footprint, Mapping};
@@ -288,6 +288,13 @@ impl EwaLevels {
     ///    coarsest level's texel.
     #[inline(always)]
     pub(crate) fn plan(&self, fp: &Footprint) -> Plan {
+        self.plan_with::<false>(fp)
+    }
+
+    /// [`Self::plan`], the level's fraction in fused multiply-adds with `FMA` (for callers
+    /// compiled with FMA; [`fractional_level_with`]), equal up to rounding.
+    #[inline(always)]
+    pub(crate) fn plan_with<const FMA: bool>(&self, fp: &Footprint) -> Plan {
         let Some((u, v)) = self.centre(fp) else { return Plan::Border };
         let e = Ellipse::from_footprint(fp);
         if !e.is_finite() {
@@ -316,7 +323,7 @@ impl EwaLevels {
         // Choose the level from the minor axis: λ = ½ log2 b², its integer part exact from the
         // exponent bits, the fraction from trilinear's polynomial log2 (within 1e-5).
         let d2 = minor2 * self.inverse_support2;
-        let (level, coarse) = fractional_level(d2 as f32, self.top + 1, self.past_top_d2);
+        let (level, coarse) = fractional_level_with::<FMA>(d2 as f32, self.top + 1, self.past_top_d2);
         if level > self.top {
             return Plan::Coarsest { u, v };
         }
@@ -645,7 +652,7 @@ impl EwaMip {
     unsafe fn pair_avx2<P: Probe>(&self, a: &Footprint, b: &Footprint, probe: &mut P) -> (Rgba, Rgba) {
         let short = self.weights.short_unsigned();
         let (Some(short), Plan::Levels(pa), Plan::Levels(pb)) =
-            (short, self.levels.plan(a), self.levels.plan(b))
+            (short, self.levels.plan_with::<true>(a), self.levels.plan_with::<true>(b))
         else {
             // SAFETY (both): the CPU has AVX2 and FMA.
             let va = unsafe { self.lookup_avx2(a, probe) };
@@ -721,7 +728,7 @@ impl EwaMip {
     #[target_feature(enable = "avx2,fma")]
     unsafe fn lookup_avx2<P: Probe>(&self, fp: &Footprint, probe: &mut P) -> Rgba {
         let Some(short) = self.weights.short_unsigned() else { return self.lookup(fp, probe) };
-        let p = match self.levels.plan(fp) {
+        let p = match self.levels.plan_with::<true>(fp) {
             Plan::Levels(p) => p,
             Plan::Coarsest { u, v } => return self.levels.coarsest(u, v, probe),
             Plan::Border => return self.levels.border(),
