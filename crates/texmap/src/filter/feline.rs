@@ -313,8 +313,8 @@ struct Setup<'a> {
     f: f32,
     /// The centre in the levels' lanes `(u_l, v_l, u_{l+1}, v_{l+1})`.
     centre: Vec4,
-    /// The offset from one probe to the next but one, `2(a − b)·dir/(N − 1)`, halved: probe
-    /// `j` (`j = −L, −L + 2, …, L`, `L = N − 1`) is at `centre + j·lanes`.
+    /// `(a − b)·dir/L` in the levels' lanes, `L = N − 1`: probe `j` (`j = −L, −L + 2, …, L`)
+    /// is at `centre + j·lanes`.
     lanes: Vec4,
     /// `exp(−4β)`, `β = α(1 − b/a)²/L²` (see [`Feline::finish`]).
     half_step: f32,
@@ -322,10 +322,9 @@ struct Setup<'a> {
 
 impl Feline {
     /// Steps 1 to 3 of a lookup and its weights' ratio: the chain of square roots, divisions,
-    /// logarithm and exponential that the probes wait for.
+    /// logarithm and exponential that the probes wait for. With `FMA` its polynomials are in
+    /// fused multiply-adds (for callers compiled with FMA).
     #[inline(always)]
-    ///
-    /// With `FMA` its polynomials are in fused multiply-adds: for callers compiled with FMA.
     fn setup<const FMA: bool>(&self, fp: &Footprint) -> Setup<'_> {
         let probes = &self.probes;
         let Layout { count, radius_squared, half_line: (du, dv), spread, .. } =

@@ -559,16 +559,23 @@ pub(crate) fn trilinear_between<P: Probe>(
 mod tests {
     use super::*;
 
-    /// `log2 x` for positive normal `x` as the filters compute it.
-    fn log2_approx(x: f32) -> f32 {
-        exponent(x) as f32 + log2_mantissa::<false>(mantissa_fraction(x))
+    /// `log2 x` for positive normal `x` as the filters compute it (with `FMA`, as the AVX2
+    /// lookups do).
+    fn log2_approx<const FMA: bool>(x: f32) -> f32 {
+        exponent(x) as f32 + log2_mantissa::<FMA>(mantissa_fraction(x))
     }
 
     #[test]
     fn log2_approx_is_accurate_and_exact_at_powers_of_two() {
+        log2_approx_check::<false>();
+        log2_approx_check::<true>();
+    }
+
+    fn log2_approx_check<const FMA: bool>() {
+        let log2_approx = log2_approx::<FMA>;
         for e in -20..40 {
             let x = 2f32.powi(e);
-            assert_eq!(log2_approx(x), e as f32);
+            assert_eq!(log2_approx(x), e as f32, "FMA {FMA}");
         }
         let mut worst = 0f64;
         let mut previous = f32::NEG_INFINITY;
@@ -577,10 +584,10 @@ mod tests {
             let approx = log2_approx(x);
             worst = worst.max((f64::from(approx) - f64::from(x).log2()).abs());
             // Monotone, up to the 1e-7 step where octaves meet.
-            assert!(approx >= previous - 1e-6, "monotone at {x}");
+            assert!(approx >= previous - 1e-6, "FMA {FMA}: monotone at {x}");
             previous = approx;
         }
-        assert!(worst < 2e-5, "worst error {worst}");
+        assert!(worst < 2e-5, "FMA {FMA}: worst error {worst}");
     }
 
     #[test]
