@@ -10,7 +10,9 @@ use std::arch::x86_64::*;
 use glam::Vec4;
 
 use crate::filter::ellipse::Ellipse;
-use crate::filter::ewa::parallelogram::avx2::{accumulate, align_frame, poly, totals, Coefficients};
+use crate::filter::ewa::parallelogram::avx2::{
+    accumulate, align_frame, poly, totals, Accumulators, Coefficients,
+};
 use crate::filter::ewa::sum::{first_inside, last_inside};
 use crate::filter::ewa::weights::Short;
 use crate::texture::{RawWindow, Texture};
@@ -117,7 +119,7 @@ impl<'a> Block<'a> {
         let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
         let stride = 4 * w.stride;
         let c = _mm256_set1_ps(self.c);
-        let mut acc = [_mm256_setzero_ps(); 4];
+        let mut acc: Accumulators = [_mm256_setzero_ps(); 2];
         let mut weight = _mm256_setzero_ps();
         // s = (a·dx² − 1) + dy·(b·dx + c·dy): the columns' terms `ax` and `bx` are set once, so
         // the loops hold few vectors beside the coefficients (more made the register allocator

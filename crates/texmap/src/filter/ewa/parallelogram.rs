@@ -676,7 +676,7 @@ pub(super) mod avx2 {
         };
         let mut dy =
             _mm256_add_pd(_mm256_set1_pd(f64::from(walk.y0) - walk.yc), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
-        let mut acc = [_mm256_setzero_ps(); 4];
+        let mut acc: Accumulators = [_mm256_setzero_ps(); 2];
         let mut weight = _mm256_setzero_ps();
         let lines = walk.y1 - walk.y0 + 1;
         let mut y = walk.y0;
@@ -705,7 +705,7 @@ pub(super) mod avx2 {
         y: i32,
         rest: i32,
         dy: __m256d,
-        acc: &mut [__m256; 4],
+        acc: &mut Accumulators,
         weight: &mut __m256,
     ) {
         let (c, a2) = (&k.c, k.a2);
@@ -796,29 +796,35 @@ pub(super) mod avx2 {
         }
     }
 
+    /// The accumulators [`accumulate`] sums into: two, so that a loop holding the eight
+    /// coefficients, the accumulators and its own vectors fits the sixteen registers (with four
+    /// the register allocator spilled coefficients and shuffled the rest every iteration); the
+    /// dependency of one FMA on the one two loads before it is shorter than a loop's iteration.
+    pub(in crate::filter::ewa) type Accumulators = [__m256; 2];
+
     /// Four loads of two texels at `p`, each pair times its weights, lanes `k` and `k + 4` of
-    /// `w` (broadcast in-lane), into `acc[k]`.
+    /// `w` (broadcast in-lane), into `acc[k mod 2]`.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA; each `p[k]` is readable for eight f32s.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    pub(in crate::filter::ewa) unsafe fn accumulate(acc: &mut [__m256; 4], w: __m256, p: [*const f32; 4]) {
+    pub(in crate::filter::ewa) unsafe fn accumulate(acc: &mut Accumulators, w: __m256, p: [*const f32; 4]) {
         // SAFETY (each): the caller's promise.
         unsafe {
             acc[0] = _mm256_fmadd_ps(_mm256_loadu_ps(p[0]), _mm256_permute_ps::<0x00>(w), acc[0]);
             acc[1] = _mm256_fmadd_ps(_mm256_loadu_ps(p[1]), _mm256_permute_ps::<0x55>(w), acc[1]);
-            acc[2] = _mm256_fmadd_ps(_mm256_loadu_ps(p[2]), _mm256_permute_ps::<0xAA>(w), acc[2]);
-            acc[3] = _mm256_fmadd_ps(_mm256_loadu_ps(p[3]), _mm256_permute_ps::<0xFF>(w), acc[3]);
+            acc[0] = _mm256_fmadd_ps(_mm256_loadu_ps(p[2]), _mm256_permute_ps::<0xAA>(w), acc[0]);
+            acc[1] = _mm256_fmadd_ps(_mm256_loadu_ps(p[3]), _mm256_permute_ps::<0xFF>(w), acc[1]);
         }
     }
 
-    /// `(Σ w·T, Σ w)` from [`accumulate`]'s four accumulators (two texels each) and the
-    /// weights' lanes.
+    /// `(Σ w·T, Σ w)` from [`accumulate`]'s accumulators (two texels each) and the weights'
+    /// lanes.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    pub(in crate::filter::ewa) fn totals(acc: &[__m256; 4], weight: __m256) -> (Vec4, f32) {
-        let sum = _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3]));
+    pub(in crate::filter::ewa) fn totals(acc: &Accumulators, weight: __m256) -> (Vec4, f32) {
+        let sum = _mm256_add_ps(acc[0], acc[1]);
         let sum = _mm_add_ps(_mm256_castps256_ps128(sum), _mm256_extractf128_ps::<1>(sum));
         let w4 = _mm_add_ps(_mm256_castps256_ps128(weight), _mm256_extractf128_ps::<1>(weight));
         (Vec4::from(sum), Vec4::from(w4).element_sum())
