@@ -227,6 +227,22 @@ impl Texture {
         WideRows { texels, stride, apron: a, span: span as i32, border_row: self.image.height() }
     }
 
+    /// The texels across this level's left edge along `s`: columns `[−apron, apron)` of rows
+    /// `[−apron, height + apron)`, wrap modes applied, so a row walk across the edge (or, on a
+    /// periodic axis, across the right one, a period away) reads them straight from memory
+    /// instead of copying each line. Holds `2·apron · (height + 2·apron)` texels.
+    pub(crate) fn seam_strip(&self, apron: u32) -> SeamStrip {
+        let a = apron as i32;
+        let rows = self.image.height() as i32 + 2 * a;
+        let stride = 2 * apron as usize;
+        let mut texels = Vec::with_capacity(stride * rows as usize);
+        for j in -a..rows - a {
+            texels.extend((-a..a).map(|i| self.fetch(i, j, &mut NoProbe)));
+        }
+        let periodic = matches!(self.s.wrap, Wrap::Repeat | Wrap::Mirror);
+        SeamStrip { texels, stride, apron: a, rows, span: self.s_span() as i32, periodic }
+    }
+
     /// Where each line of a row walk starts in this level's own texels: row `j`'s first texel
     /// with the wrap mode along `t` applied, for `j` within `apron` rows of the level (only
     /// the level's rows under a border along `t`, where other rows are the border colour);
@@ -458,6 +474,47 @@ pub(crate) struct WideRows {
 }
 
 impl WideRows {
+    /// Bytes held.
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.texels.len() * std::mem::size_of::<Rgba>()
+    }
+}
+
+/// A level's texels across its left edge along `s` ([`Texture::seam_strip`]): texel `(i, j)`
+/// for `i ∈ [−apron, apron)` and `j ∈ [−apron, rows − apron)` is
+/// `texels[(j + apron)·stride + (i + apron)]`.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct SeamStrip {
+    pub texels: Vec<Rgba>,
+    pub stride: usize,
+    pub apron: i32,
+    pub rows: i32,
+    /// One period along `s` ([`Texture::s_span`]).
+    pub span: i32,
+    /// Whether `s` repeats or mirrors, so that texel `(i, j)` is texel `(i − span, j)`.
+    pub periodic: bool,
+}
+
+impl SeamStrip {
+    /// The rectangle `i0..=i1 × j0..=j1` (`|i|, |j|` below 2^29) as a window on the strip when
+    /// it lies within it: as given where `i0 < 0`, a period to the left on a periodic axis
+    /// otherwise; `None` when it does not fit.
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(crate) fn window(&self, i0: i32, i1: i32, j0: i32, j1: i32) -> Option<RawWindow<'_>> {
+        let shift = match (i0 < 0, self.periodic) {
+            (true, _) => 0,
+            (false, true) => self.span,
+            (false, false) => return None,
+        };
+        let (a0, a1, a) = (i0 - shift, i1 - shift, self.apron);
+        if !(-a <= a0 && a0 <= a1 && a1 < a && -a <= j0 && j0 <= j1 && j1 < self.rows - a) {
+            return None;
+        }
+        let origin = (j0 + a) as usize * self.stride + (a0 + a) as usize;
+        Some(RawWindow { texels: &self.texels, origin, stride: self.stride, i0, i1, j0 })
+    }
+
     /// Bytes held.
     pub(crate) fn memory_bytes(&self) -> usize {
         self.texels.len() * std::mem::size_of::<Rgba>()
@@ -877,6 +934,46 @@ mod tests {
                     for i in -8..wide.span + 8 {
                         let got = wide.texels[row * wide.stride + (i + 8) as usize];
                         assert_eq!(got, fetched(i, j), "{s}/{t} wide ({i}, {j})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// A seam strip's windows give the texels `fetch` gives, for every pair of wrap modes: the
+    /// rectangles across the left edge within the apron as given, those across the right edge
+    /// a period away where `s` repeats or mirrors; none elsewhere.
+    #[test]
+    fn seam_windows_hold_the_fetched_texels() {
+        let image = Image::from_fn(11, 6, |i, j| Rgba::new(i as f32, j as f32, 0.5, 1.0)).unwrap();
+        for s in Wrap::ALL {
+            for t in Wrap::ALL {
+                let wrap = WrapMode { s, t, border: Rgba::splat(-1.0) };
+                let texture = Texture::new(image.clone(), wrap);
+                let strip = texture.seam_strip(4);
+                let span = texture.s_span() as i32;
+                let periodic = matches!(s, Wrap::Repeat | Wrap::Mirror);
+                for (j0, j1) in [(-4, 9), (-5, 0), (0, 5), (7, 10), (3, 3)] {
+                    for i0 in -6..span + 4 {
+                        for i1 in [i0, i0 + 2, i0 + 7] {
+                            let window = strip.window(i0, i1, j0, j1);
+                            let left = (-4..0).contains(&i0) && i1 < 4;
+                            let right = periodic && i0 >= span - 4 && i1 < span + 4;
+                            let fits = (left || right) && j0 >= -4 && j1 < 10;
+                            let case = format!("{s}/{t} {i0}..={i1} × {j0}..={j1}");
+                            assert_eq!(window.is_some(), fits, "{case}");
+                            let Some(w) = window else { continue };
+                            for j in j0..=j1 {
+                                for i in i0..=i1 {
+                                    let k = w.origin + (j - w.j0) as usize * w.stride + (i - w.i0) as usize;
+                                    assert_eq!(
+                                        w.texels[k],
+                                        texture.fetch(i, j, &mut NoCount),
+                                        "{case} ({i}, {j})"
+                                    );
+                                }
+                            }
+                        }
                     }
                 }
             }

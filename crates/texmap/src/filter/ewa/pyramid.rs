@@ -24,7 +24,7 @@ use crate::prefilter::{no_progress, Progress, Pyramid, PyramidOptions, MAX_LEVEL
 use crate::probe::Probe;
 #[cfg(target_arch = "x86_64")]
 use crate::texture::RawWindow;
-use crate::texture::{Rgba, RowStarts, Texture, WideRows};
+use crate::texture::{Rgba, RowStarts, SeamStrip, Texture, WideRows};
 
 /// Options of [`EwaMip`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,6 +150,11 @@ pub(crate) struct EwaLevels {
     /// (in its widened rows where it has them, [`Texture::wide_row_starts`], else in its own
     /// texels, [`Texture::row_starts`]), for `ewa-mip` ([`Self::with_row_starts`]).
     starts: Vec<RowStarts>,
+    /// The texels across the left edge along `s` ([`Texture::seam_strip`], [`SEAM_APRON`]
+    /// texels either side) of the largest levels without widened rows, within
+    /// [`SEAM_SHARE`] of level 0 ([`Self::with_row_starts`]), for `ewa-mip`'s fast path across
+    /// that edge: walks there cost several times more through the general walk's copied lines.
+    seams: Vec<Option<SeamStrip>>,
 }
 
 /// Levels at most this wide along `s` (one period) get widened rows: for a square texture
@@ -163,6 +168,13 @@ const WIDE_APRON: u32 = 64;
 /// The most texels one level's widened rows may hold (1 MiB): a square level of
 /// [`WIDE_SPAN`] texels needs 12 480.
 const WIDE_TEXELS: u64 = 1 << 16;
+
+/// The seam strips' apron: as [`WIDE_APRON`], the reach of an ellipse at the default clamp.
+const SEAM_APRON: u32 = WIDE_APRON;
+
+/// The most the seam strips may hold, as a share of level 0's texels: all of a 2048² square
+/// texture's five (14.05%).
+const SEAM_SHARE: f64 = 1.0 / 7.0;
 
 impl EwaLevels {
     /// The levels for ellipses whose semi-axes at the level read are at least a texel.
@@ -199,6 +211,7 @@ impl EwaLevels {
             past_top_d2: top_d2(top + 1),
             wide: Vec::new(),
             starts: Vec::new(),
+            seams: Vec::new(),
         }
     }
 
@@ -217,7 +230,11 @@ impl EwaLevels {
 
     /// With each level's rows' starts ([`Self::starts`]; in the widened rows where
     /// [`Self::with_wide_rows`] made them), for `ewa-mip`'s fast path: `H + 131` entries of
-    /// four bytes a level of height `H`.
+    /// four bytes a level of height `H`; and the seam strips ([`Self::seam`]) of levels
+    /// without widened rows, `128 (H + 128)` texels each, from level 0 down while they hold
+    /// at most [`SEAM_SHARE`] of level 0's texels in all (a level that does not fit is
+    /// skipped): every such level of a square texture from 2048² up (+14% of the texture at
+    /// 2048², +7% at 4096²), the largest ones of smaller textures.
     pub(crate) fn with_row_starts(mut self) -> Self {
         self.starts = (self.pyramid.levels().iter().enumerate())
             .map(|(l, level)| match self.wide(l) {
@@ -225,7 +242,26 @@ impl EwaLevels {
                 None => level.row_starts(WIDE_APRON),
             })
             .collect();
+        let base = self.level(0);
+        let mut budget = (u64::from(base.width()) * u64::from(base.height())) as f64 * SEAM_SHARE;
+        let mut seams = Vec::with_capacity(self.pyramid.len());
+        for (l, level) in self.pyramid.levels().iter().enumerate() {
+            let texels = f64::from(2 * SEAM_APRON) * (f64::from(level.height()) + f64::from(2 * SEAM_APRON));
+            let fits = self.wide(l).is_none() && texels <= budget;
+            if fits {
+                budget -= texels;
+            }
+            seams.push(fits.then(|| level.seam_strip(SEAM_APRON)));
+        }
+        self.seams = seams;
         self
+    }
+
+    /// Level `l`'s seam strip, where it has one ([`Self::with_row_starts`]).
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(crate) fn seam(&self, l: usize) -> Option<&SeamStrip> {
+        self.seams.get(l)?.as_ref()
     }
 
     /// The texels level `l`'s row walks across its edges read, and where its rows start in
@@ -246,10 +282,11 @@ impl EwaLevels {
         self.wide.get(l)?.as_ref()
     }
 
-    /// Bytes of the widened rows and the rows' starts.
+    /// Bytes of the widened rows, the rows' starts and the seam strips.
     pub(crate) fn wide_bytes(&self) -> usize {
         self.wide.iter().flatten().map(WideRows::memory_bytes).sum::<usize>()
             + self.starts.iter().map(RowStarts::memory_bytes).sum::<usize>()
+            + self.seams.iter().flatten().map(SeamStrip::memory_bytes).sum::<usize>()
     }
 
     pub(crate) fn pyramid(&self) -> &Arc<Pyramid> {
@@ -440,7 +477,10 @@ impl EwaLevels {
 /// read, plus one per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
-/// horizon, which cover such a level many times over, read memory directly.
+/// horizon, which cover such a level many times over, read memory directly; and the largest
+/// wider levels keep the 64 texels either side of their left edge along `s` for every row and
+/// 64 rows beyond (seam strips, within a seventh of level 0 in all: +14% of a 2048² texture's
+/// memory, +7% at 4096²), so walks across a repeating texture's seam read memory directly too.
 #[derive(Clone, Debug)]
 pub struct EwaMip {
     levels: EwaLevels,
@@ -821,10 +861,15 @@ impl EwaMip {
         if let Some(window) = texture.raw_window(x0, x1, walk.y0, walk.y1) {
             return Some((Fast::Rows(walk, window, lanes), uc, vc));
         }
-        // Across the level's edges: through its rows' starts where they cover the walk.
-        let (texels, starts) = self.levels.starts(l)?;
-        let source = Started::new(texels, starts, (x0, x1), (walk.y0, walk.y1), lanes)?;
-        Some((Fast::Started(walk, source, lanes), uc, vc))
+        // Across the level's edges along `t`: through its rows' starts where they cover the walk.
+        if let Some((texels, starts)) = self.levels.starts(l) {
+            if let Some(source) = Started::new(texels, starts, (x0, x1), (walk.y0, walk.y1), lanes) {
+                return Some((Fast::Started(walk, source, lanes), uc, vc));
+            }
+        }
+        // Across its left edge along `s` (or the right one, a period away): its seam strip.
+        let window = self.levels.seam(l)?.window(x0, x1, walk.y0, walk.y1)?;
+        Some((Fast::Rows(walk, window, lanes), uc, vc))
     }
 
     /// One lookup ([`EwaMip`]'s steps).
@@ -873,10 +918,27 @@ mod tests {
             assert_eq!(levels.wide(l).is_some(), levels.level(l).width() <= WIDE_SPAN, "level {l}");
         }
         assert_eq!(filter.structure_bytes(), filter.pyramid().memory_bytes() + levels.wide_bytes());
+        // No seam strips: level 0's alone (128 · 384 texels) is more than a seventh of it.
+        assert!((0..=levels.top()).all(|l| levels.seam(l).is_none()));
         let tall = Texture::new(crate::Image::new(64, 4096, Rgba::ONE).unwrap(), Default::default());
         let filter = EwaMip::new(&tall, &EwaMipOptions::default()).unwrap();
         let levels = &filter.levels;
         assert!(levels.wide(0).is_none() && levels.wide(levels.top()).is_some());
+        // Level 0's strip would hold 128 · 4224 texels, more than a seventh of its 262 144.
+        assert!(levels.seam(0).is_none());
+        // A square texture of 2048²: strips on the five levels without widened rows, 14% of
+        // level 0, counted.
+        let large = Texture::new(crate::Image::new(2048, 2048, Rgba::ONE).unwrap(), Default::default());
+        let filter = EwaMip::new(&large, &EwaMipOptions::default()).unwrap();
+        let levels = &filter.levels;
+        for l in 0..=levels.top() {
+            assert_eq!(levels.seam(l).is_some(), levels.level(l).width() > WIDE_SPAN, "level {l}");
+        }
+        let strips: usize =
+            (0..=levels.top()).filter_map(|l| levels.seam(l)).map(SeamStrip::memory_bytes).sum();
+        assert_eq!(strips, 128 * (2048 + 1024 + 512 + 256 + 128 + 5 * 128) * 16);
+        assert!(strips as f64 <= large.image().memory_bytes() as f64 / 7.0);
+        assert!(levels.wide_bytes() > strips);
         for l in 0..=levels.top() {
             if let Some(wide) = levels.wide(l) {
                 assert!(wide.texels.len() as u64 <= WIDE_TEXELS, "level {l}");
@@ -935,6 +997,70 @@ mod tests {
                 }
             }
             assert_eq!(cases, 1500 * Wrap::ALL.len());
+        }
+    }
+
+    /// Walks across a large level's edge along `s` take the fast path through its seam strip
+    /// (across the left edge, and the right one where `s` repeats or mirrors) and give the
+    /// general lookup's value, for every wrap mode.
+    #[test]
+    fn walks_across_the_seam_read_the_strip() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::probe::NoProbe;
+            use crate::texture::{Wrap, WrapMode};
+            if !crate::filter::ewa::avx2_available() {
+                eprintln!("no AVX2 and FMA: the general lookup alone");
+                return;
+            }
+            // Large enough for a strip on level 0 (128 · 1152 texels, within a seventh of it).
+            let image = crate::Image::from_fn(1024, 1024, |i, j| {
+                glam::Vec4::new(
+                    ((i / 3 + j / 4) % 2) as f32,
+                    (i % 11) as f32 / 11.0,
+                    (j % 6) as f32 / 6.0,
+                    1.0,
+                )
+            })
+            .unwrap();
+            let mut next = crate::filter::ewa::uniform(5);
+            for wrap in Wrap::ALL {
+                let texture =
+                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
+                let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
+                let periodic = matches!(wrap, Wrap::Repeat | Wrap::Mirror);
+                let mut through_strip = 0;
+                for k in 0..400 {
+                    // Level 0 (magnified to 1.5 texels a pixel), stretched up to 8:1, centred
+                    // within two texels of u = 0 or (every other one) of u = 1024, anywhere in v.
+                    let scale = 0.3 * 5f64.powf(next());
+                    let stretch = 8f64.powf(next());
+                    let (c, s) =
+                        ((std::f64::consts::PI * next()).cos(), (std::f64::consts::PI * next()).sin());
+                    let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
+                    let right = k % 2 == 1;
+                    let u = if right { 1024.0 } else { 0.0 } + 4.0 * next() - 2.0;
+                    let fp = Footprint::from_f64(u, 1024.0 * next(), [[a * c, -b * s], [a * s, b * c]]);
+                    let Plan::Levels(p) = filter.levels.plan(&fp) else { panic!("{fp:?}: not a level pair") };
+                    let fast = filter.fast(&p, p.level, Role::Fine);
+                    // A mirror's period is two widths: u = 1024 is its fold, not its seam.
+                    let seam = !right || (periodic && wrap != Wrap::Mirror);
+                    if seam && p.level == 0 {
+                        // (Neither the level's window nor its rows' starts reach left of
+                        // column 0: only the strip does.)
+                        assert!(fast.is_some(), "{wrap}: {fp:?}");
+                        through_strip += 1;
+                    }
+                    let general = filter.lookup(&fp, &mut NoProbe);
+                    // SAFETY: the CPU has AVX2 and FMA.
+                    let value = unsafe { filter.lookup_avx2(&fp, &mut NoProbe) };
+                    assert!(
+                        (value - general).abs().max_element() <= 2e-5,
+                        "{wrap}: {fp:?}: {value} vs {general}"
+                    );
+                }
+                assert!(through_strip >= 150, "{wrap}: {through_strip} walks through the strip");
+            }
         }
     }
 
