@@ -57,6 +57,10 @@ fn structure_memory_matches_the_survey_memory_column() {
     // `ewa-mip` also holds each level's rows' starts: `H + 131` four-byte entries a level of
     // height `H`, 2 333 for the ten levels of a 512² texture (of 16-byte texels).
     const STARTS: f64 = 4.0 * 2_333.0 / (16.0 * 512.0 * 512.0);
+    // And the seam strips of its largest levels wider than 64 texels within a seventh of
+    // level 0 (37 449 texels): not levels 0 and 1 (128 · 640 and 128 · 384 texels), level 2
+    // (128 · 256).
+    const SEAMS: f64 = 128.0 * 256.0 / (512.0 * 512.0);
     for (name, lo, hi) in [
         ("point", 1.0, 1.0),
         ("trilinear", 1.33, 1.3334),
@@ -73,7 +77,7 @@ fn structure_memory_matches_the_survey_memory_column() {
         // texels either side: (H + 1)(W + 128) texels each, 22 740 for a 512² texture (0.5%
         // of a 2048² one).
         ("ewa", 1.33, 1.3334 + WIDE),
-        ("ewa-mip", 1.33, 1.3334 + WIDE + STARTS),
+        ("ewa-mip", 1.33 + WIDE + STARTS + SEAMS, 1.3334 + WIDE + STARTS + SEAMS),
         ("feline", 1.33, 1.3334),
         ("stochastic", 1.33, 1.3334),
     ] {
