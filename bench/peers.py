@@ -7,8 +7,12 @@ OpenCV (INTER_NEAREST beside `point`, INTER_LINEAR beside everything else; BORDE
 repeat), and prints throughput and the ratio. OpenCV aliases on this view; only texmap's
 prefiltered filters do not, so the ratio is the price of anti-aliasing.
 
+On a machine whose speed drifts (a shared VM), --rounds N alternates the two sides N times
+(texmap's renders, then OpenCV's, each the median of --repeats) and reports each round's ratio
+and their median, so that both sides of a ratio are timed within seconds of each other.
+
 Needs numpy and opencv-python-headless (pip install -r bench/requirements.txt).
-Run from the repository root: python3 bench/peers.py [--repeats 15] [--filters ewa-mip,feline,trilinear]
+Run from the repository root: python3 bench/peers.py [--repeats 15] [--rounds 5] [--filters ewa-mip,feline,trilinear]
 """
 
 import argparse
@@ -51,13 +55,46 @@ def opencv_time(texture, m_cv, size, flags, repeats):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--rounds", type=int, default=1, help="alternate texmap and OpenCV this many times")
     ap.add_argument("--binary", default="target/release/texmap")
     ap.add_argument("--filters", default="", help="comma-separated texmap filters (default: all)")
     ap.add_argument("--cache", default="target/peers-cache", help="where texmap compare keeps its reference")
     args = ap.parse_args()
+    if args.rounds < 1 or args.repeats < 1:
+        ap.error("--rounds and --repeats must be at least 1")
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
     with tempfile.TemporaryDirectory() as out:
         times, scene = texmap_times(args.binary, args.repeats, out, args.filters, args.cache)
+        rounds = [times]
+        n, size, m_cv, texture = opencv_inputs(scene)
+        nearest = [opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats)]
+        linear = [opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats)]
+        for _ in range(args.rounds - 1):
+            rounds.append(texmap_times(args.binary, args.repeats, out, args.filters, args.cache)[0])
+            nearest.append(opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats))
+            linear.append(opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats))
+    mpix = size[0] * size[1] / 1e6
+    print(f"figure-5 view, {size[0]}x{size[1]} from {n}² float32; cv2 {cv2.__version__}, "
+          f"{cv2.getNumThreads()} OpenCV threads, {os.cpu_count()} cores")
+    for r, times in enumerate(rounds):
+        if len(rounds) > 1:
+            print(f"round {r + 1} of {len(rounds)}")
+        print(f"OpenCV INTER_NEAREST {mpix / nearest[r]:8.1f} Mpix/s, INTER_LINEAR {mpix / linear[r]:8.1f} Mpix/s")
+        print(f"{'texmap filter':<14} {'Mpix/s':>8}   {'vs OpenCV':<15} ratio")
+        for name, tm in times.items():
+            peer, label = (nearest[r], "INTER_NEAREST") if name == "point" else (linear[r], "INTER_LINEAR")
+            print(f"{name:<14} {mpix / tm:8.1f}   {label:<15} {peer / tm:.3f}x")
+    if len(rounds) > 1:
+        print(f"median ratio over {len(rounds)} rounds (range)")
+        for name in rounds[0]:
+            peers = nearest if name == "point" else linear
+            ratios = [p / t[name] for p, t in zip(peers, rounds)]
+            print(f"{name:<14} {float(np.median(ratios)):.3f}x ({min(ratios):.3f}-{max(ratios):.3f})")
+    return 0
+
+
+def opencv_inputs(scene):
+    """The scene's texture (the same checkerboard texmap builds) and OpenCV's matrix and size."""
     n = scene["texture_width"]
     i = np.arange(n) // 16
     board = ((i[None, :] + i[:, None]) % 2).astype(np.float32)
@@ -67,17 +104,7 @@ def main():
     shift = lambda d: np.array([[1, 0, d], [0, 1, d], [0, 0, 1]], dtype=np.float64)
     m_cv = shift(-0.5) @ h @ shift(0.5)
     size = (scene["width"], scene["height"])
-    mpix = size[0] * size[1] / 1e6
-    print(f"figure-5 view, {size[0]}x{size[1]} from {n}² float32; cv2 {cv2.__version__}, "
-          f"{cv2.getNumThreads()} OpenCV threads, {os.cpu_count()} cores")
-    nearest = opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats)
-    linear = opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats)
-    print(f"OpenCV INTER_NEAREST {mpix / nearest:8.1f} Mpix/s, INTER_LINEAR {mpix / linear:8.1f} Mpix/s")
-    print(f"{'texmap filter':<14} {'Mpix/s':>8}   {'vs OpenCV':<15} ratio")
-    for name, tm in times.items():
-        peer, label = (nearest, "INTER_NEAREST") if name == "point" else (linear, "INTER_LINEAR")
-        print(f"{name:<14} {mpix / tm:8.1f}   {label:<15} {peer / tm:.3f}x")
-    return 0
+    return n, size, m_cv, texture
 
 
 if __name__ == "__main__":
