@@ -918,7 +918,8 @@ mod tests {
             assert_eq!(levels.wide(l).is_some(), levels.level(l).width() <= WIDE_SPAN, "level {l}");
         }
         assert_eq!(filter.structure_bytes(), filter.pyramid().memory_bytes() + levels.wide_bytes());
-        // No seam strips: level 0's alone (128 · 384 texels) is more than a seventh of it.
+        // No seam strips: level 0's (128 · 384 texels) and level 1's (128 · 256) each hold more
+        // than a seventh of level 0 (9 362).
         assert!((0..=levels.top()).all(|l| levels.seam(l).is_none()));
         let tall = Texture::new(crate::Image::new(64, 4096, Rgba::ONE).unwrap(), Default::default());
         let filter = EwaMip::new(&tall, &EwaMipOptions::default()).unwrap();
