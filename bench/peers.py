@@ -63,14 +63,13 @@ def main():
     if args.rounds < 1 or args.repeats < 1:
         ap.error("--rounds and --repeats must be at least 1")
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "texmap-cli"], check=True)
+    rounds, nearest, linear = [], [], []
     with tempfile.TemporaryDirectory() as out:
-        times, scene = texmap_times(args.binary, args.repeats, out, args.filters, args.cache)
-        rounds = [times]
-        n, size, m_cv, texture = opencv_inputs(scene)
-        nearest = [opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats)]
-        linear = [opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats)]
-        for _ in range(args.rounds - 1):
-            rounds.append(texmap_times(args.binary, args.repeats, out, args.filters, args.cache)[0])
+        for r in range(args.rounds):
+            times, scene = texmap_times(args.binary, args.repeats, out, args.filters, args.cache)
+            if r == 0:
+                n, size, m_cv, texture = opencv_inputs(scene)
+            rounds.append(times)
             nearest.append(opencv_time(texture, m_cv, size, cv2.INTER_NEAREST, args.repeats))
             linear.append(opencv_time(texture, m_cv, size, cv2.INTER_LINEAR, args.repeats))
     mpix = size[0] * size[1] / 1e6
