@@ -1,7 +1,7 @@
 //! EWA's block walk for narrow ellipses (AVX2 and FMA): an ellipse whose bounding box is at
 //! most three (seven) texels wide lies within the four (eight) columns from its box's first
-//! texel: magnified footprints, the coarse level of round ones, and footprints stretched along
-//! `v`. Its rows, at most [`MAX_ROWS`], share those columns, so there are no lines to set up:
+//! texel: magnified footprints, the coarse level of round ones, footprints stretched along `v`,
+//! and short tilted ones. Its rows, at most [`MAX_ROWS`], share those columns, so there are no lines to set up:
 //! each weight vector is one evaluation of `Q` at eight texels (two rows of four, or one row of
 //! eight), read two texels per 256-bit load.
 
@@ -39,6 +39,25 @@ pub(super) struct Block<'a> {
 }
 
 impl<'a> Block<'a> {
+    /// The columns of the block for the ellipse `m`: 4 when its bounding box is at most three
+    /// texels wide, 8 when at most seven, `None` for wider ones (and NaN).
+    ///
+    /// Eight columns serve ellipses whose row walk would read only four texels a line (tilted
+    /// ones) too: the block reads up to twice the texels, but it sets up no lines: on figure 5
+    /// the lookups measured 8-9% faster with them than with the four-lane walk (one thread and
+    /// two), at 77.1 reads a lookup against 61.0.
+    #[inline(always)]
+    pub(super) fn columns(m: &Ellipse) -> Option<i32> {
+        let width2 = 4.0 * m.m00;
+        if width2 <= 9.0 {
+            Some(4)
+        } else if width2 <= 49.0 {
+            Some(8)
+        } else {
+            None
+        }
+    }
+
     /// The block of `columns` (4 or 8) texels a row for the ellipse `m` (level texels², the
     /// reconstruction term added, so `det m ≥ 1`) centred at `(uc, vc)` (texel-centre
     /// coordinates; `|uc|, |vc|` and `m11` below `2^28`), when its bounding box is at most

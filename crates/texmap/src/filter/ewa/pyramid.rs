@@ -465,15 +465,17 @@ impl EwaLevels {
 /// is replaced by the default Gaussian's sum over the same ellipse. Every output is then within
 /// [`EwaMip::overshoot_bound`] of the texels' range (the derivation is on the weights,
 /// `filter/ewa/weights.rs`), at about `s²` times the reads ([`EwaMip::texel_read_bound`];
-/// figure 5 at 256×192: 127 reads a lookup on average for Catmull-Rom, 51 for the Gaussian).
+/// figure 5 at 256×192: 127 reads a lookup on average for Catmull-Rom, 77 for the Gaussian,
+/// whose AVX2 blocks read texels of weight 0 beside its ellipses).
 ///
 /// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
 /// coarse level half that; reads are bounded by [`EwaMip::max_texel_reads`] (436 for the default
 /// `N = 16`; the parallelogram is walked only when it reads no more than its level's share of
 /// that bound, `R(2N, 2)` or `R(N, 1)`, or the exact spans' bound for its ellipse), about
 /// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
-/// on the parallelogram or a block: proportional to the eccentricity, as the survey says
-/// (figure 5 at 1024×768: 61.0 reads a lookup on average, 416 at most). One multiply per texel
+/// on the parallelogram, and on a block of eight columns around a tilted ellipse up to twice the
+/// parallelogram's (no lines to set up: faster all the same): proportional to the eccentricity,
+/// as the survey says (figure 5 at 1024×768: 77.1 reads a lookup on average, 416 at most). One multiply per texel
 /// read, plus one per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
@@ -822,8 +824,8 @@ impl EwaMip {
 
     /// Level `l`'s walk for the pair `p` when it reads at most its share of the read bound: a
     /// [`Block`] of four columns for an ellipse at most three texels wide inside the level as
-    /// given, or of eight for one at most seven wide whose row walk would take eight lanes a
-    /// line, else the row walk [`filtered`] takes there, its lines read straight from the
+    /// given, or of eight for one at most seven wide ([`Block::columns`]), else the row walk
+    /// [`filtered`] takes there, its lines read straight from the
     /// level when the walk lies inside it and through the rows' starts ([`Started`]) when it
     /// crosses the level's edges along `t` only, or anywhere within a small level's widened
     /// rows; with the centre `(uc, vc)` in texel-centre coordinates. `None` otherwise (walks
@@ -841,19 +843,13 @@ impl EwaMip {
             return None;
         }
         let texture = self.levels.level(l);
-        let block =
-            |columns| Block::new(texture, &m, uc, vc, columns).filter(|b| f64::from(b.reads()) <= cap);
-        if let Some(block) = block(4) {
-            return Some((Fast::Block(block), uc, vc));
-        }
-        let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, m.m11.sqrt());
-        // Lines over four texels take eight lanes: a block of eight columns reads as many
-        // texels a row, with no lines to set up.
-        if walk.width > 4 {
-            if let Some(block) = block(8) {
+        if let Some(columns) = Block::columns(&m) {
+            let block = Block::new(texture, &m, uc, vc, columns).filter(|b| f64::from(b.reads()) <= cap);
+            if let Some(block) = block {
                 return Some((Fast::Block(block), uc, vc));
             }
         }
+        let walk = Parallelogram::new(m.m00, m.m01, m.m11, uc, vc, m.m11.sqrt());
         // (NaN reads fail.)
         (walk.reads <= cap).then_some(())?;
         let lanes = walk.lanes()?;
