@@ -43,7 +43,8 @@ impl<'a> Block<'a> {
     /// texels wide, 8 when at most seven, `None` for wider ones (and NaN).
     ///
     /// Eight columns serve ellipses whose row walk would read only four texels a line (tilted
-    /// ones) too: the block reads up to twice the texels, but it sets up no lines: on figure 5
+    /// ones) too: the block reads up to `8/3` of the walk's texels (its lines are at least three
+    /// long), but it sets up no lines: on figure 5
     /// the lookups measured 8-9% faster with them than with the four-lane walk (one thread and
     /// two), at 77.1 reads a lookup against 61.0.
     #[inline(always)]

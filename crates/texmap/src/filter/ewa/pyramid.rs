@@ -473,8 +473,9 @@ impl EwaLevels {
 /// `N = 16`; the parallelogram is walked only when it reads no more than its level's share of
 /// that bound, `R(2N, 2)` or `R(N, 1)`, or the exact spans' bound for its ellipse), about
 /// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
-/// on the parallelogram, and on a block of eight columns around a tilted ellipse up to twice the
-/// parallelogram's (no lines to set up: faster all the same): proportional to the eccentricity,
+/// on the parallelogram, and on a block of eight columns around a tilted ellipse up to `8/3` of
+/// the parallelogram's, whose lines are at least three texels long (no lines to set up: faster
+/// all the same): proportional to the eccentricity,
 /// as the survey says (figure 5 at 1024×768: 77.1 reads a lookup on average, 416 at most). One multiply per texel
 /// read, plus one per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
