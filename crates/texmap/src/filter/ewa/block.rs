@@ -1,9 +1,9 @@
 //! EWA's block walk for narrow ellipses (AVX2 and FMA): an ellipse whose bounding box is at
 //! most three (seven) texels wide lies within the four (eight) columns from its box's first
 //! texel: magnified footprints, the coarse level of round ones, footprints stretched along `v`,
-//! and short tilted ones. Its rows, at most [`MAX_ROWS`], share those columns, so there are no lines to set up:
-//! each weight vector is one evaluation of `Q` at eight texels (two rows of four, or one row of
-//! eight), read two texels per 256-bit load.
+//! and short tilted ones. Its rows, at most [`MAX_ROWS`], share those columns, so there are no
+//! lines to set up: each weight vector is one evaluation of `Q` at eight texels (two rows of
+//! four, or one row of eight), read two texels per 256-bit load.
 
 use std::arch::x86_64::*;
 
@@ -44,9 +44,8 @@ impl<'a> Block<'a> {
     ///
     /// Eight columns serve ellipses whose row walk would read only four texels a line (tilted
     /// ones) too: the block reads up to `8/3` of the walk's texels (its lines are at least three
-    /// long), but it sets up no lines: on figure 5
-    /// the lookups measured 8-9% faster with them than with the four-lane walk (one thread and
-    /// two), at 77.1 reads a lookup against 61.0.
+    /// long), but it sets up no lines: on figure 5 the lookups measured 8-9% faster with them
+    /// than with the four-lane walk (one thread and two), at 77.1 reads a lookup against 61.0.
     #[inline(always)]
     pub(super) fn columns(m: &Ellipse) -> Option<i32> {
         let width2 = 4.0 * m.m00;

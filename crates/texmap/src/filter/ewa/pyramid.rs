@@ -475,9 +475,9 @@ impl EwaLevels {
 /// `π (√(a_l²+1) √(b_l²+1) + √(a_l²/4+1) √(b_l²/4+1))` on exact spans, up to `4/π` times more
 /// on the parallelogram, and on a block of eight columns around a tilted ellipse up to `8/3` of
 /// the parallelogram's, whose lines are at least three texels long (no lines to set up: faster
-/// all the same): proportional to the eccentricity,
-/// as the survey says (figure 5 at 1024×768: 77.1 reads a lookup on average, 416 at most). One multiply per texel
-/// read, plus one per level and one for the blend. Levels at most 64 texels wide also keep their rows widened
+/// all the same): proportional to the eccentricity, as the survey says (figure 5 at 1024×768:
+/// 77.1 reads a lookup on average, 416 at most). One multiply per texel read, plus one per
+/// level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
 /// horizon, which cover such a level many times over, read memory directly; and the largest
@@ -826,10 +826,10 @@ impl EwaMip {
     /// Level `l`'s walk for the pair `p` when it reads at most its share of the read bound: a
     /// [`Block`] of four columns for an ellipse at most three texels wide inside the level as
     /// given, or of eight for one at most seven wide ([`Block::columns`]), else the row walk
-    /// [`filtered`] takes there, its lines read straight from the
-    /// level when the walk lies inside it and through the rows' starts ([`Started`]) when it
-    /// crosses the level's edges along `t` only, or anywhere within a small level's widened
-    /// rows; with the centre `(uc, vc)` in texel-centre coordinates. `None` otherwise (walks
+    /// [`filtered`] takes there, its lines read straight from the level when the walk lies
+    /// inside it and through the rows' starts ([`Started`]) when it crosses the level's edges
+    /// along `t` only, or anywhere within a small level's widened rows; with the centre
+    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (walks
     /// across a large level's edge along `s`; the levels [`EwaLevels::scaled`] shrinks).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
