@@ -602,8 +602,9 @@ impl EwaMip {
     }
 
     /// [`Self::level`] out of line, for [`Self::level_avx2`]'s levels that [`Self::fast`]
-    /// declines (walks across a large level's edge along `s`, overgrown levels, walks past
-    /// their read cap; about one level in a hundred on figure 5): its general dispatch,
+    /// declines (walks across the edge along `s` of a large level without a seam strip,
+    /// overgrown levels, walks past their read cap; 566 of figure 5's 996 518 level walks,
+    /// all of them past the cap): its general dispatch,
     /// inlined, made the fast path's function large (a 3.4 KB stack frame) and measurably
     /// slower.
     #[cold]
@@ -829,8 +830,10 @@ impl EwaMip {
     /// [`filtered`] takes there, its lines read straight from the level when the walk lies
     /// inside it and through the rows' starts ([`Started`]) when it crosses the level's edges
     /// along `t` only, or anywhere within a small level's widened rows; with the centre
-    /// `(uc, vc)` in texel-centre coordinates. `None` otherwise (walks
-    /// across a large level's edge along `s`; the levels [`EwaLevels::scaled`] shrinks).
+    /// `(uc, vc)` in texel-centre coordinates, or across its left edge along `s` (the right
+    /// one, a period away) through its seam strip ([`EwaLevels::seam`]). `None` otherwise
+    /// (walks across the edge along `s` of a large level without a strip, or past its apron;
+    /// the levels [`EwaLevels::scaled`] shrinks).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn fast(&self, p: &LevelPair, l: usize, role: Role) -> Option<(Fast<'_>, f64, f64)> {
