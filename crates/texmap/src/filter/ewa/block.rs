@@ -177,13 +177,26 @@ impl<'a> Block<'a> {
             );
             let x = columns(dx);
             let mut dy = _mm256_set1_ps(self.fy);
-            for row in 0..self.rows as usize {
+            // Two rows an iteration: their weight vectors are independent, and the loop's own
+            // work is shared (measured about 1% faster on figure 5).
+            for pair in 0..(self.rows / 2) as usize {
+                let w = weights(x, dy);
+                let w1 = weights(x, _mm256_add_ps(dy, _mm256_set1_ps(1.0)));
+                weight = _mm256_add_ps(weight, _mm256_add_ps(w, w1));
+                dy = _mm256_add_ps(dy, _mm256_set1_ps(2.0));
+                // SAFETY: rows `2·pair` and `2·pair + 1` of the window, texels 0..8 of each.
+                unsafe {
+                    let (p, q) = (first.add(2 * pair * stride), first.add((2 * pair + 1) * stride));
+                    accumulate(&mut acc, w, [p, p.add(8), p.add(16), p.add(24)]);
+                    accumulate(&mut acc, w1, [q, q.add(8), q.add(16), q.add(24)]);
+                }
+            }
+            if self.rows % 2 == 1 {
                 let w = weights(x, dy);
                 weight = _mm256_add_ps(weight, w);
-                dy = _mm256_add_ps(dy, _mm256_set1_ps(1.0));
-                // SAFETY: row `row` of the window, texels 0..8.
+                // SAFETY: the window's last row, texels 0..8.
                 unsafe {
-                    let p = first.add(row * stride);
+                    let p = first.add((self.rows as usize - 1) * stride);
                     accumulate(&mut acc, w, [p, p.add(8), p.add(16), p.add(24)]);
                 }
             }
