@@ -17,8 +17,10 @@ use crate::filter::ewa::sum::{first_inside, last_inside};
 use crate::filter::ewa::weights::Short;
 use crate::texture::{RawWindow, Texture};
 
-/// The most rows a block reads.
-const MAX_ROWS: i32 = 32;
+/// The most rows a block reads. Blocks beat the row walk on tall ellipses too (up to 64 rows
+/// rather than 32 measured 3% faster on figure 5, at 77.6 reads a lookup against 77.1); a
+/// level's read cap stops eight columns first (at 39 rows on the fine level, 14 on the coarse).
+const MAX_ROWS: i32 = 64;
 
 /// A narrow ellipse's columns of texels and its quadratic form at them.
 pub(super) struct Block<'a> {

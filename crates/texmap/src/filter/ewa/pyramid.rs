@@ -476,7 +476,7 @@ impl EwaLevels {
 /// on the parallelogram, and on a block of eight columns around a tilted ellipse up to `8/3` of
 /// the parallelogram's, whose lines are at least three texels long (no lines to set up: faster
 /// all the same): proportional to the eccentricity, as the survey says (figure 5 at 1024×768:
-/// 77.1 reads a lookup on average, 416 at most). One multiply per texel read, plus one per
+/// 77.6 reads a lookup on average, 416 at most). One multiply per texel read, plus one per
 /// level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
