@@ -309,7 +309,8 @@ impl EwaLevels {
     /// not finite.
     #[inline(always)]
     pub(crate) fn centre(&self, fp: &Footprint) -> Option<(f64, f64)> {
-        if !(fp.u.is_finite() && fp.v.is_finite()) {
+        // Both finite in one test (in f64 the sum of two f32s cannot overflow).
+        if !(f64::from(fp.u) + f64::from(fp.v)).is_finite() {
             return None;
         }
         let r = self.periods.reduce(fp.u, fp.v);
@@ -334,7 +335,9 @@ impl EwaLevels {
     pub(crate) fn plan_with<const FMA: bool>(&self, fp: &Footprint) -> Plan {
         let Some((u, v)) = self.centre(fp) else { return Plan::Border };
         let e = Ellipse::from_footprint(fp);
-        if !e.is_finite() {
+        // `e.is_finite()` in one test: a NaN or an infinity among the terms makes their sum NaN
+        // or infinite (opposite infinities give NaN), and products of f32s cannot overflow it.
+        if !(e.m00 + e.m01 + e.m11).is_finite() {
             return Plan::Coarsest { u, v };
         }
         // The eigenvalues of M, the squared semi-axes (the small one from the determinant,
