@@ -1,6 +1,6 @@
 //! EWA's block walk for narrow ellipses (AVX2 and FMA): an ellipse whose bounding box is at
-//! most three (seven) texels wide lies within the four (eight) columns from its box's first
-//! texel: magnified footprints, the coarse level of round ones, footprints stretched along `v`,
+//! most four (eight) texels wide has its texels inside within the four (eight) columns from its
+//! box's first texel: magnified footprints, the coarse level of round ones, footprints stretched along `v`,
 //! and short tilted ones. Its rows, at most [`MAX_ROWS`], share those columns, so there are no
 //! lines to set up: each weight vector is one evaluation of `Q` at eight texels (two rows of
 //! four, or one row of eight), read two texels per 256-bit load.
@@ -41,8 +41,9 @@ pub(super) struct Block<'a> {
 }
 
 impl<'a> Block<'a> {
-    /// The columns of the block for the ellipse `m`: 4 when its bounding box is at most three
-    /// texels wide, 8 when at most seven, `None` for wider ones (and NaN).
+    /// The columns of the block for the ellipse `m`: 4 when its bounding box is at most four
+    /// texels wide, 8 when at most eight, `None` for wider ones (and NaN). (Three and seven, one
+    /// column to spare, measured 3.5% slower on figure 5, at 77.6 reads a lookup against 72.4.)
     ///
     /// Eight columns serve ellipses whose row walk would read only four texels a line (tilted
     /// ones) too: the block reads up to `8/3` of the walk's texels (its lines are at least three
@@ -51,9 +52,9 @@ impl<'a> Block<'a> {
     #[inline(always)]
     pub(super) fn columns(m: &Ellipse) -> Option<i32> {
         let width2 = 4.0 * m.m00;
-        if width2 <= 9.0 {
+        if width2 <= 16.0 {
             Some(4)
-        } else if width2 <= 49.0 {
+        } else if width2 <= 64.0 {
             Some(8)
         } else {
             None
@@ -63,17 +64,17 @@ impl<'a> Block<'a> {
     /// The block of `columns` (4 or 8) texels a row for the ellipse `m` (level texels², the
     /// reconstruction term added, so `det m ≥ 1`) centred at `(uc, vc)` (texel-centre
     /// coordinates; `|uc|, |vc|` and `m11` below `2^28`), when its bounding box is at most
-    /// `columns − 1` texels wide and its rows at most [`MAX_ROWS`], and its texels lie inside
+    /// `columns` texels wide and its rows at most [`MAX_ROWS`], and its texels lie inside
     /// `texture` as given; `None` otherwise (NaN included).
     ///
-    /// Every texel with `Q < 1` has `|x − uc| < √m00`, so `x0 = ⌈uc − √m00⌉ ≤ x < x0 + 2√m00`
-    /// (`first_inside` may skip an integer end, where `Q = 1`); its rows are those of
+    /// Every texel with `Q < 1` has `|x − uc| < √m00`, so `x0 = ⌈uc − √m00⌉ ≤ x < x0 + 2√m00
+    /// ≤ x0 + columns` (`first_inside` may skip an integer end, where `Q = 1`); its rows are those of
     /// `vc ± √m11` ([`first_inside`], [`last_inside`]). With four columns the row that rounds
     /// their number up to even lies outside the ellipse (`Q ≥ dy²/m11 ≥ 1`): read, weight 0.
     #[inline(always)]
     pub(super) fn new(texture: &'a Texture, m: &Ellipse, uc: f64, vc: f64, columns: i32) -> Option<Self> {
         let det = m.det();
-        let reach = f64::from(columns - 1);
+        let reach = f64::from(columns);
         if !(4.0 * m.m00 <= reach * reach && det > 0.0) {
             return None;
         }
@@ -254,7 +255,7 @@ mod tests {
                     "{columns} columns, ({:.2}, {:.2}, {:.2}) at ({uc:.2}, {vc:.2})",
                     m.m00, m.m01, m.m11
                 );
-                assert!(4.0 * m.m00 <= f64::from((columns - 1) * (columns - 1)), "{case}: too wide");
+                assert!(4.0 * m.m00 <= f64::from(columns * columns), "{case}: too wide");
                 assert_eq!(block.reads(), (columns * block.rows) as u32, "{case}");
                 assert!(block.rows <= MAX_ROWS, "{case}");
                 // SAFETY: the CPU has AVX2 and FMA.

@@ -448,7 +448,7 @@ impl EwaLevels {
 ///    line (with polynomial weights each line spans the ellipse's widest chord, a
 ///    parallelogram holding the ellipse with weight 0 outside it and no per-line square root:
 ///    rows set up four at a time and read two texels per 256-bit load in AVX2 where the CPU
-///    has it, and an ellipse at most three (seven) texels wide inside the level summed over
+///    has it, and an ellipse at most four (eight) texels wide inside the level summed over
 ///    the four (eight) columns of its bounding box, rows sharing them; otherwise rows, or
 ///    columns for ellipses taller than wide, each line's exact span for other weights),
 ///    weighted by
@@ -468,7 +468,7 @@ impl EwaLevels {
 /// is replaced by the default Gaussian's sum over the same ellipse. Every output is then within
 /// [`EwaMip::overshoot_bound`] of the texels' range (the derivation is on the weights,
 /// `filter/ewa/weights.rs`), at about `s²` times the reads ([`EwaMip::texel_read_bound`];
-/// figure 5 at 256×192: 127 reads a lookup on average for Catmull-Rom, 77 for the Gaussian,
+/// figure 5 at 256×192: 127 reads a lookup on average for Catmull-Rom, 73 for the Gaussian,
 /// whose AVX2 blocks read texels of weight 0 beside its ellipses).
 ///
 /// Cost: at the fine level `b_l ∈ [1, 2)` and `a_l ≤ N b_l < 2N` (`N = max_anisotropy`), at the
@@ -479,7 +479,7 @@ impl EwaLevels {
 /// on the parallelogram, and on a block of eight columns around a tilted ellipse up to `8/3` of
 /// the parallelogram's, whose lines are at least three texels long (no lines to set up: faster
 /// all the same): proportional to the eccentricity, as the survey says (figure 5 at 1024×768:
-/// 77.6 reads a lookup on average, 416 at most). One multiply per texel read, plus one per
+/// 72.4 reads a lookup on average, 416 at most). One multiply per texel read, plus one per
 /// level and one for the blend. Levels at most 64 texels wide also keep their rows widened
 /// by 64 texels of wrapped texels on either side (at most 65 536 texels a level; about 22 000
 /// in all for a square texture, counted in [`EwaMip::structure_bytes`]), so walks near the
@@ -828,8 +828,8 @@ impl EwaMip {
     }
 
     /// Level `l`'s walk for the pair `p` when it reads at most its share of the read bound: a
-    /// [`Block`] of four columns for an ellipse at most three texels wide inside the level as
-    /// given, or of eight for one at most seven wide ([`Block::columns`]), else the row walk
+    /// [`Block`] of four columns for an ellipse at most four texels wide inside the level as
+    /// given, or of eight for one at most eight wide ([`Block::columns`]), else the row walk
     /// [`filtered`] takes there, its lines read straight from the level when the walk lies
     /// inside it and through the rows' starts ([`Started`]) when it crosses the level's edges
     /// along `t` only, or anywhere within a small level's widened rows; with the centre
