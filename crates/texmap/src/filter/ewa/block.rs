@@ -1,9 +1,9 @@
-//! EWA's block walk for narrow ellipses (AVX2 and FMA): an ellipse whose bounding box is at
-//! most four (eight) texels wide has its texels inside within the four (eight) columns from its
-//! box's first texel: magnified footprints, the coarse level of round ones, footprints stretched along `v`,
-//! and short tilted ones. Its rows, at most [`MAX_ROWS`], share those columns, so there are no
-//! lines to set up: each weight vector is one evaluation of `Q` at eight texels (two rows of
-//! four, or one row of eight), read two texels per 256-bit load.
+//! EWA's block walk for narrow ellipses (AVX2 and FMA): every texel inside an ellipse whose
+//! bounding box is at most four (eight) texels wide lies within the four (eight) columns from
+//! its box's first texel: magnified footprints, the coarse level of round ones, footprints
+//! stretched along `v`, and short tilted ones. Its rows, at most [`MAX_ROWS`], share those
+//! columns, so there are no lines to set up: each weight vector is one evaluation of `Q` at
+//! eight texels (two rows of four, or one row of eight), read two texels per 256-bit load.
 
 use std::arch::x86_64::*;
 
@@ -68,8 +68,8 @@ impl<'a> Block<'a> {
     /// `texture` as given; `None` otherwise (NaN included).
     ///
     /// Every texel with `Q < 1` has `|x − uc| < √m00`, so `x0 = ⌈uc − √m00⌉ ≤ x < x0 + 2√m00
-    /// ≤ x0 + columns` (`first_inside` may skip an integer end, where `Q = 1`); its rows are those of
-    /// `vc ± √m11` ([`first_inside`], [`last_inside`]). With four columns the row that rounds
+    /// ≤ x0 + columns` (`first_inside` may skip an integer end, where `Q = 1`); its rows are
+    /// those of `vc ± √m11` ([`first_inside`], [`last_inside`]). With four columns the row that rounds
     /// their number up to even lies outside the ellipse (`Q ≥ dy²/m11 ≥ 1`): read, weight 0.
     #[inline(always)]
     pub(super) fn new(texture: &'a Texture, m: &Ellipse, uc: f64, vc: f64, columns: i32) -> Option<Self> {
