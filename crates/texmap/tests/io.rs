@@ -24,7 +24,7 @@ fn codes8(channels: usize) -> Vec<u8> {
         .flat_map(|p| {
             (0..channels).map(move |ch| {
                 let c = ((p * (2 * ch + 1) + 37 * ch) % 256) as u8;
-                if channels % 2 == 0 && ch == channels - 1 {
+                if channels.is_multiple_of(2) && ch == channels - 1 {
                     c.max(1)
                 } else {
                     c
@@ -40,7 +40,7 @@ fn codes16(channels: usize) -> Vec<u16> {
         .flat_map(|p| {
             (0..channels).map(move |ch| {
                 let c = ((p as u32 * 40_503 + ch as u32 * 12_345 + 7) % 65_536) as u16;
-                if channels % 2 == 0 && ch == channels - 1 {
+                if channels.is_multiple_of(2) && ch == channels - 1 {
                     c.max(1)
                 } else {
                     c
@@ -79,7 +79,7 @@ fn expected<T: Copy>(
     codes
         .chunks_exact(channels)
         .map(|p| {
-            let a = if channels % 2 == 0 { alpha(p[channels - 1]) } else { 1.0 };
+            let a = if channels.is_multiple_of(2) { alpha(p[channels - 1]) } else { 1.0 };
             let (r, g, b) = if channels <= 2 { (p[0], p[0], p[0]) } else { (p[0], p[1], p[2]) };
             Vec4::new(dec(r) * a, dec(g) * a, dec(b) * a, a)
         })

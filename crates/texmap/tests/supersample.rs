@@ -259,7 +259,7 @@ fn adaptive_spends_samples_where_the_variance_is_and_never_more_than_allowed() {
             let mut probe = CountingProbe::new();
             f.sample(&fp, &pixel, &mut probe);
             let reads = probe.pending_texel_reads();
-            assert!(reads <= 4 * 96 && reads % 64 == 0, "({x},{y}): {reads}");
+            assert!(reads <= 4 * 96 && reads.is_multiple_of(64), "({x},{y}): {reads}");
             // Pixel 15 reaches u = 64, where bilinear reconstruction blends into the checks.
             if x <= 14 {
                 flat.push(reads);

@@ -178,7 +178,7 @@ impl Format {
     /// float gray, as R = G = B (its encoder has no such layouts).
     pub fn stored_channels(self, channels: u8, depth: SampleDepth) -> u8 {
         let gray = channels <= 2;
-        let alpha = channels % 2 == 0 && self.has_alpha();
+        let alpha = channels.is_multiple_of(2) && self.has_alpha();
         let rgb = match self {
             Format::Hdr => true,
             Format::Tiff => alpha || depth.is_float(),
@@ -229,7 +229,7 @@ pub struct ImageInfo {
 impl ImageInfo {
     /// Whether the file had an alpha channel.
     pub fn has_alpha(&self) -> bool {
-        self.channels % 2 == 0
+        self.channels.is_multiple_of(2)
     }
 }
 

@@ -39,7 +39,7 @@ impl Layout {
 
     /// Whether alpha is stored.
     pub fn alpha(self) -> bool {
-        self.stored % 2 == 0
+        self.stored.is_multiple_of(2)
     }
 }
 

@@ -123,7 +123,7 @@ impl BilinearPatch {
             let inside = st.is_finite()
                 && st.cmpge(DVec2::splat(-PARAM_EPS)).all()
                 && st.cmple(DVec2::splat(1.0 + PARAM_EPS)).all();
-            if inside && best.map_or(true, |b| st.distance_squared(centre) < b.distance_squared(centre)) {
+            if inside && best.is_none_or(|b| st.distance_squared(centre) < b.distance_squared(centre)) {
                 best = Some(st);
             }
         }

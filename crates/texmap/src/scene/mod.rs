@@ -55,7 +55,11 @@ pub fn checkerboard(size: u32, check: u32, dark: Rgba, light: Rgba) -> Result<Im
     if check == 0 {
         return Err(Error::invalid("check", "the check width must be at least 1 texel"));
     }
-    Image::from_fn(size, size, |i, j| if ((i / check) + (j / check)) % 2 == 0 { dark } else { light })
+    Image::from_fn(
+        size,
+        size,
+        |i, j| if ((i / check) + (j / check)).is_multiple_of(2) { dark } else { light },
+    )
 }
 
 /// A camera over an infinite textured ground plane, looking level at the horizon.

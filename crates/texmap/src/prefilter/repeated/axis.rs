@@ -232,7 +232,7 @@ impl Axis {
             // The reflected half: the forward part plus (−1)^n times the suffix sum at y.
             let t = r - self.size;
             let y = self.size - t + n as i64 - 1;
-            let sign: i8 = if n % 2 == 0 { 1 } else { -1 };
+            let sign: i8 = if n.is_multiple_of(2) { 1 } else { -1 };
             let mut read = self.zero_extended(y);
             read.sign *= sign;
             for l in 0..n {
