@@ -3,13 +3,16 @@
 //! its box's first texel: magnified footprints, the coarse level of round ones, footprints
 //! stretched along `v`, and short tilted ones. Its rows, at most [`MAX_ROWS`], share those
 //! columns, so there are no lines to set up: each weight vector is one evaluation of `Q` at
-//! eight texels (two rows of four, or one row of eight), read two texels per 256-bit load.
+//! eight texels (two rows of four, or one row of eight), read two texels per 256-bit load; with
+//! AVX-512F at sixteen (four rows of four, or two of eight), four per 512-bit load
+//! (`avx512.rs`).
 
 use std::arch::x86_64::*;
 
 use glam::Vec4;
 
 use crate::filter::ellipse::Ellipse;
+use crate::filter::ewa::avx512;
 use crate::filter::ewa::parallelogram::avx2::{
     accumulate, align_frame, poly, totals, Accumulators, Coefficients,
 };
@@ -26,18 +29,18 @@ const MAX_ROWS: i32 = 64;
 pub(super) struct Block<'a> {
     /// The texels from the bounding box's first texel `(x0, y0)`: `columns` a row, the rows
     /// of four columns rounded up to even.
-    window: RawWindow<'a>,
+    pub(super) window: RawWindow<'a>,
     /// 4 or 8.
-    columns: i32,
+    pub(super) columns: i32,
     /// The rows with texels inside the ellipse.
-    rows: i32,
+    pub(super) rows: i32,
     /// `x0 − uc` and `y0 − vc`.
-    fx: f32,
-    fy: f32,
+    pub(super) fx: f32,
+    pub(super) fy: f32,
     /// `s = 2Q − 1 = a·dx² + b·dx·dy + c·dy² − 1` (`2 M⁻¹` written out).
-    a: f32,
-    b: f32,
-    c: f32,
+    pub(super) a: f32,
+    pub(super) b: f32,
+    pub(super) c: f32,
 }
 
 impl<'a> Block<'a> {
@@ -113,13 +116,43 @@ impl<'a> Block<'a> {
     /// `k + 4` weighs the `k`-th of its four loads, each two texels wide: as (column, row)
     /// `(0, 0) (0, 1) (2, 0) (2, 1) | (1, 0) (1, 1) (3, 0) (3, 1)` for two rows of four, the
     /// loads at `(0, 0)`, `(0, 1)`, `(2, 0)`, `(2, 1)`; as columns `0 2 4 6 | 1 3 5 7` for a
-    /// row of eight, the loads at columns 0, 2, 4, 6.
+    /// row of eight, the loads at columns 0, 2, 4, 6. Where the CPU has AVX-512F the same sums
+    /// in 512-bit lanes (`avx512.rs`), equal up to f32 rounding.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     pub(super) unsafe fn sums(&self, short: &Short) -> (Vec4, f32) {
+        if avx512::available() {
+            // SAFETY: the CPU has AVX-512F.
+            return unsafe { self.sums_avx512(short) };
+        }
+        // SAFETY: the CPU has AVX2 and FMA.
+        unsafe { self.sums_avx2(short) }
+    }
+
+    /// [`Self::sums`] in 512-bit lanes (the tests call both widths).
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn sums_avx512(&self, short: &Short) -> (Vec4, f32) {
+        // SAFETY (both): the CPU has AVX-512F.
+        match short.degree7() {
+            true => unsafe { avx512::block_sums::<true>(self, short) },
+            false => unsafe { avx512::block_sums::<false>(self, short) },
+        }
+    }
+
+    /// [`Self::sums`] in 256-bit lanes.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn sums_avx2(&self, short: &Short) -> (Vec4, f32) {
         // SAFETY (both): the CPU has AVX2 and FMA.
         match short.degree7() {
             true => unsafe { self.sums_with::<true>(short) },
@@ -259,9 +292,15 @@ mod tests {
                 assert_eq!(block.reads(), (columns * block.rows) as u32, "{case}");
                 assert!(block.rows <= MAX_ROWS, "{case}");
                 // SAFETY: the CPU has AVX2 and FMA.
-                let (s, w) = unsafe { block.sums(short) };
-                assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
-                assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+                let mut sums = vec![("AVX2", unsafe { block.sums_avx2(short) })];
+                if avx512::available() {
+                    // SAFETY: the CPU has AVX-512F.
+                    sums.push(("AVX-512", unsafe { block.sums_avx512(short) }));
+                }
+                for (isa, (s, w)) in sums {
+                    assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case} {isa}: {w} vs {w4}");
+                    assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case} {isa}: {s} vs {s4}");
+                }
             }
         }
         assert!(

@@ -14,9 +14,12 @@
 //!
 //! Files: `sum.rs` (one level's weighted sum), `parallelogram.rs` (its walk for polynomial
 //! weights, with the AVX2 loop), `block.rs` (the AVX2 sum of a narrow ellipse over its bounding
-//! box's columns, on [`EwaMip`]'s fast path), `line.rs` (how a line is read and summed), `weights.rs` (the
+//! box's columns, on [`EwaMip`]'s fast path), `avx512.rs` (both in 512-bit lanes where the CPU
+//! has AVX-512F), `line.rs` (how a line is read and summed), `weights.rs` (the
 //! weight function), `pyramid.rs` ([`EwaMip`] and the level choice shared with `stochastic`).
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 #[cfg(target_arch = "x86_64")]
 mod block;
 mod line;
@@ -31,6 +34,21 @@ pub(crate) use parallelogram::avx2_available;
 pub(crate) use self::pyramid::{check_max_anisotropy, EwaLevels, LevelPair, Plan, Role};
 pub use self::pyramid::{EwaMip, EwaMipOptions};
 pub(crate) use self::sum::{texel_at, texel_index};
+
+/// `f` once for each SIMD width the walks can take on this CPU, named: AVX-512 where it has
+/// it, then AVX2 (AVX-512 turned off on this thread); elsewhere once.
+#[cfg(test)]
+pub(crate) fn each_isa(mut f: impl FnMut(&str)) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512::available() {
+            f("AVX-512");
+        }
+        avx512::without(|| f("AVX2"));
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    f("portable");
+}
 
 /// A seeded stream of numbers in `[0, 1)` for the tests of these files: a 64-bit LCG's high
 /// 24 bits (exact in f32 too).

@@ -1,6 +1,7 @@
 //! EWA's parallelogram walk ([`super::sum`]): lines of the fixed width of the ellipse's widest
 //! chord, so no line needs a square root, read four texels at a time (eight in AVX2); and the
-//! row walk in AVX2, lines set up four at a time and read straight from memory.
+//! row walk in AVX2 (sixteen texels a weight vector with AVX-512F, `avx512.rs`), lines set up
+//! four at a time and read straight from memory.
 
 use glam::Vec4;
 
@@ -342,7 +343,7 @@ pub(super) mod avx2 {
     }
 
     /// Where [`rows`] reads its lines: `lanes` texels from `(x0, y)`, as f32s.
-    pub(super) trait Source {
+    pub(in crate::filter::ewa) trait Source {
         /// The range `x0` is clamped to before [`Source::line`].
         fn bounds(&self) -> (i32, i32);
 
@@ -591,7 +592,9 @@ pub(super) mod avx2 {
     /// and weigh 0. With `lanes = 4` two lines share one weight evaluation (lines past the last
     /// one read it again at `k2 = ∞`, weight 0); with `lanes = 6` four lines' three loads each
     /// share three (lines five and six texels wide: eight lanes would waste a quarter of the
-    /// weights and loads); otherwise each line is `lanes / 8` chunks of eight.
+    /// weights and loads); otherwise each line is `lanes / 8` chunks of eight. Where the CPU
+    /// has AVX-512F the same walk in 512-bit lanes (`avx512.rs`: four lines of four texels, or
+    /// two lines' eight, a weight vector), equal up to f32 rounding.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA; `lanes` is 4, 6 or a multiple of 8, and `source` gives that
@@ -604,6 +607,10 @@ pub(super) mod avx2 {
         lanes: i32,
         poly: &Short,
     ) -> (Vec4, f32) {
+        if crate::filter::ewa::avx512::available() {
+            // SAFETY: the caller's promise, and the CPU has AVX-512F.
+            return unsafe { crate::filter::ewa::avx512::rows(walk, source, lanes, poly) };
+        }
         // SAFETY (both): the caller's promise.
         match poly.degree7() {
             true => unsafe { rows_with::<S, true>(walk, source, lanes, poly) },
@@ -632,18 +639,70 @@ pub(super) mod avx2 {
         }
     }
 
-    /// What every four-line step of a row walk shares: the weights' coefficients and the lines'
-    /// set-up in lanes (line `y`'s first texel is `⌊start + slope·V⌉`, `t0 = x0 − start −
-    /// slope·V + shift`, `k2 = scale·V² − 1`, its first texel clamped to `lo..=hi`).
-    struct Steps<const D7: bool> {
-        c: Coefficients<D7>,
-        a2: __m256,
+    /// The lines' set-up in lanes, four lines at a time: line `y`'s first texel is `⌊start +
+    /// slope·V⌉`, `t0 = x0 − start − slope·V + shift`, `k2 = scale·V² − 1`, its first texel
+    /// clamped to `lo..=hi` (shared with the AVX-512 walk).
+    #[derive(Clone, Copy)]
+    pub(in crate::filter::ewa) struct LineSetup {
         start: __m256d,
         shift: __m256d,
         slope: __m256d,
         scale: __m256d,
         lo: __m128i,
         hi: __m128i,
+    }
+
+    impl LineSetup {
+        /// For `walk`'s lines, first texels clamped to `lo..=hi` ([`Source::bounds`]).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub(in crate::filter::ewa) fn new(walk: &Parallelogram, (lo, hi): (i32, i32)) -> Self {
+            Self {
+                start: _mm256_set1_pd(walk.xc - walk.half_chord + 0.5),
+                shift: _mm256_set1_pd(0.5 - walk.half_chord),
+                slope: _mm256_set1_pd(walk.slope),
+                scale: _mm256_set1_pd(2.0 * walk.inv_myy),
+                lo: _mm_set1_epi32(lo),
+                hi: _mm_set1_epi32(hi),
+            }
+        }
+
+        /// The offsets `V` of `walk`'s first four lines from its centre.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub(in crate::filter::ewa) fn first_offsets(walk: &Parallelogram) -> __m256d {
+            _mm256_add_pd(_mm256_set1_pd(f64::from(walk.y0) - walk.yc), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0))
+        }
+
+        /// Lines at offsets `dy`: `x0` (clamped), `t0` and `k2`; with `TAIL` those past the
+        /// `rest` that are the walk's get `k2 = ∞` (weight nothing).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub(in crate::filter::ewa) fn at<const TAIL: bool>(
+            &self,
+            dy: __m256d,
+            rest: i32,
+        ) -> (__m128i, __m128, __m128) {
+            let first = _mm256_fmadd_pd(self.slope, dy, self.start);
+            let x0 = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(first), self.lo), self.hi);
+            let t0 = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), first), self.shift));
+            let mut k2 =
+                _mm256_cvtpd_ps(_mm256_fmsub_pd(_mm256_mul_pd(dy, dy), self.scale, _mm256_set1_pd(1.0)));
+            if TAIL {
+                let past =
+                    _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(rest - 1)));
+                k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
+            }
+            (x0, t0, k2)
+        }
+    }
+
+    /// What every four-line step of a row walk shares: the weights' coefficients and the lines'
+    /// set-up.
+    struct Steps<const D7: bool> {
+        c: Coefficients<D7>,
+        a2: __m256,
+        lines: LineSetup,
         /// `lanes` (a multiple of 8 where the walk reads eight-lane chunks).
         lanes: i32,
     }
@@ -662,20 +721,13 @@ pub(super) mod avx2 {
         poly: &Short,
     ) -> (Vec4, f32) {
         align_frame();
-        let (lo, hi) = source.bounds();
         let k = Steps::<D7> {
             c: Coefficients::<D7>::new(poly),
             a2: _mm256_set1_ps(walk.a2),
-            start: _mm256_set1_pd(walk.xc - walk.half_chord + 0.5),
-            shift: _mm256_set1_pd(0.5 - walk.half_chord),
-            slope: _mm256_set1_pd(walk.slope),
-            scale: _mm256_set1_pd(2.0 * walk.inv_myy),
-            lo: _mm_set1_epi32(lo),
-            hi: _mm_set1_epi32(hi),
+            lines: LineSetup::new(walk, source.bounds()),
             lanes,
         };
-        let mut dy =
-            _mm256_add_pd(_mm256_set1_pd(f64::from(walk.y0) - walk.yc), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
+        let mut dy = LineSetup::first_offsets(walk);
         let mut acc: Accumulators = [_mm256_setzero_ps(); 2];
         let mut weight = _mm256_setzero_ps();
         let lines = walk.y1 - walk.y0 + 1;
@@ -709,17 +761,8 @@ pub(super) mod avx2 {
         weight: &mut __m256,
     ) {
         let (c, a2) = (&k.c, k.a2);
-        // Lines y to y + 3: x0 (clamped), t0 and k2.
-        let first = _mm256_fmadd_pd(k.slope, dy, k.start);
-        let x0 = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(first), k.lo), k.hi);
-        let t0 = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_sub_pd(_mm256_cvtepi32_pd(x0), first), k.shift));
-        let mut k2 = _mm256_cvtpd_ps(_mm256_fmsub_pd(_mm256_mul_pd(dy, dy), k.scale, _mm256_set1_pd(1.0)));
-        if TAIL {
-            // Lines past y1 weigh nothing.
-            let past =
-                _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(rest - 1)));
-            k2 = _mm_blendv_ps(k2, _mm_set1_ps(f32::INFINITY), past);
-        }
+        // Lines y to y + 3: x0 (clamped), t0 and k2 (∞ past y1: they weigh nothing).
+        let (x0, t0, k2) = k.lines.at::<TAIL>(dy, rest);
         // SAFETY: the lines are the walk's, `x0` clamped.
         let p = unsafe { source.lines(x0, y, rest) };
         if LANES == 4 {
@@ -1062,68 +1105,78 @@ mod tests {
     /// rows of a small level, and runs copied across the edge.
     #[test]
     fn row_walk_equals_the_four_lane_walk() {
-        let mut next = uniform(5);
-        let image = Image::from_fn(37, 23, |i, j| {
-            glam::Vec4::new((i * 7 % 11) as f32 / 11.0, (j % 5) as f32 / 5.0, ((i + j) % 3) as f32 / 3.0, 1.0)
-        })
-        .unwrap();
-        struct Rowwise<'a> {
-            walk: &'a Parallelogram,
-            texture: &'a Texture,
-            wide: Option<&'a crate::texture::WideRows>,
-        }
-        impl WithProfile for Rowwise<'_> {
-            type Output = (Option<(Vec4, f32, u64)>, (Vec4, f32));
-            fn run<W: Profile>(self, weights: &W) -> Self::Output {
-                let mut probe = CountingProbe::new();
-                let rows = weights
-                    .short()
-                    .and_then(|poly| self.walk.rows(self.texture, self.wide, poly, &mut probe))
-                    .map(|(s, w)| (s, w, probe.pending_texel_reads()));
-                let (s, w, _) = self.walk.walk(Rows(self.texture), weights, &mut CountingProbe::new());
-                (rows, (s, w))
+        crate::filter::ewa::each_isa(|isa| {
+            let mut next = uniform(5);
+            let image = Image::from_fn(37, 23, |i, j| {
+                glam::Vec4::new(
+                    (i * 7 % 11) as f32 / 11.0,
+                    (j % 5) as f32 / 5.0,
+                    ((i + j) % 3) as f32 / 3.0,
+                    1.0,
+                )
+            })
+            .unwrap();
+            struct Rowwise<'a> {
+                walk: &'a Parallelogram,
+                texture: &'a Texture,
+                wide: Option<&'a crate::texture::WideRows>,
             }
-        }
-        let weights = Weights::new(Kernel::default());
-        let (mut walked, mut cases) = (0, 0);
-        // Walks with lines of four lanes, six, and whole eight-lane chunks.
-        let mut by_lanes = [0; 3];
-        for wrap in Wrap::ALL {
-            let texture = Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
-            let wide = texture.wide_rows(64);
-            for k in 0..600 {
-                let (a, b, angle) = (1.0 + 12.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
-                let Ellipse { m00, m01, m11 } =
-                    Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
-                // Mostly near the level, some far outside it.
-                let far = if k % 10 == 0 { 300.0 } else { 1.0 };
-                let (uc, vc) = ((-20.0 + 77.0 * next()) * far, (-15.0 + 53.0 * next()) * far);
-                let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
-                for with_wide in [Some(&wide), None] {
-                    let (rows, (s4, w4)) =
-                        weights.with(Rowwise { walk: &walk, texture: &texture, wide: with_wide });
-                    cases += 1;
-                    let Some((s, w, reads)) = rows else { continue };
-                    walked += 1;
-                    by_lanes[match walk.lanes() {
-                        Some(4) => 0,
-                        Some(6) => 1,
-                        _ => 2,
-                    }] += 1;
-                    let case = format!("{wrap} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
-                    assert_eq!(reads as f64, walk.reads, "{case}: reads");
-                    assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
-                    assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+            impl WithProfile for Rowwise<'_> {
+                type Output = (Option<(Vec4, f32, u64)>, (Vec4, f32));
+                fn run<W: Profile>(self, weights: &W) -> Self::Output {
+                    let mut probe = CountingProbe::new();
+                    let rows = weights
+                        .short()
+                        .and_then(|poly| self.walk.rows(self.texture, self.wide, poly, &mut probe))
+                        .map(|(s, w)| (s, w, probe.pending_texel_reads()));
+                    let (s, w, _) = self.walk.walk(Rows(self.texture), weights, &mut CountingProbe::new());
+                    (rows, (s, w))
                 }
             }
-        }
-        assert_eq!(cases, 4800);
-        #[cfg(target_arch = "x86_64")]
-        if avx2::available() {
-            // Every line fits the walk's 32 lanes here but the longest ones.
-            assert!(walked > 4000, "{walked} walks");
-            assert!(by_lanes.iter().all(|&n| n > 400), "walks by lanes (4, 6, 8k): {by_lanes:?}");
-        }
+            let weights = Weights::new(Kernel::default());
+            let (mut walked, mut cases) = (0, 0);
+            // Walks with lines of four lanes, six, and whole eight-lane chunks.
+            let mut by_lanes = [0; 3];
+            for wrap in Wrap::ALL {
+                let texture =
+                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
+                let wide = texture.wide_rows(64);
+                for k in 0..600 {
+                    let (a, b, angle) =
+                        (1.0 + 12.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
+                    let Ellipse { m00, m01, m11 } =
+                        Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
+                    // Mostly near the level, some far outside it.
+                    let far = if k % 10 == 0 { 300.0 } else { 1.0 };
+                    let (uc, vc) = ((-20.0 + 77.0 * next()) * far, (-15.0 + 53.0 * next()) * far);
+                    let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
+                    for with_wide in [Some(&wide), None] {
+                        let (rows, (s4, w4)) =
+                            weights.with(Rowwise { walk: &walk, texture: &texture, wide: with_wide });
+                        cases += 1;
+                        let Some((s, w, reads)) = rows else { continue };
+                        walked += 1;
+                        by_lanes[match walk.lanes() {
+                            Some(4) => 0,
+                            Some(6) => 1,
+                            _ => 2,
+                        }] += 1;
+                        let case =
+                            format!("{isa} {wrap} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
+                        assert_eq!(reads as f64, walk.reads, "{case}: reads");
+                        assert!((w - w4).abs() <= 1e-5 * w4.max(1.0), "{case}: {w} vs {w4}");
+                        assert!((s - s4).abs().max_element() <= 1e-5 * w4.max(1.0), "{case}: {s} vs {s4}");
+                    }
+                }
+            }
+            assert_eq!(cases, 4800);
+            #[cfg(target_arch = "x86_64")]
+            if avx2::available() {
+                // Every line fits the walk's 32 lanes here but the longest ones.
+                assert!(walked > 4000, "{walked} walks");
+                assert!(by_lanes.iter().all(|&n| n > 400), "walks by lanes (4, 6, 8k): {by_lanes:?}");
+            }
+        });
     }
 
     /// Lines through the rows' starts ([`avx2::Started`]) give exactly the sums of the same
@@ -1139,60 +1192,68 @@ mod tests {
                 eprintln!("no AVX2 and FMA: no started lines");
                 return;
             }
-            let mut next = uniform(17);
-            let image = Image::from_fn(37, 23, |i, j| {
-                glam::Vec4::new(
-                    (i * 5 % 13) as f32 / 13.0,
-                    (j % 7) as f32 / 7.0,
-                    ((i + 2 * j) % 3) as f32,
-                    1.0,
-                )
-            })
-            .unwrap();
-            let weights = Weights::new(Kernel::default());
-            let poly = weights.short_unsigned().expect("the default Gaussian is a short polynomial");
-            for wrap in Wrap::ALL {
-                let texture =
-                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
-                let wide = texture.wide_rows(64);
-                let own = (texture.image().texels(), texture.row_starts(64));
-                let widened = (&wide.texels[..], texture.wide_row_starts(&wide, 64));
-                let (mut across_t, mut across_s) = (0, 0);
-                for _ in 0..800 {
-                    let (a, b, angle) =
-                        (1.0 + 14.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
-                    let Ellipse { m00, m01, m11 } =
-                        Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
-                    let (uc, vc) = (-10.0 + 57.0 * next(), -10.0 + 43.0 * next());
-                    let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
-                    let Some(lanes) = walk.lanes() else { continue };
-                    let reach = walk.reach(lanes);
-                    let outside_t = walk.y0 < 0 || walk.y1 >= 23;
-                    let outside_s = reach.0 < 0 || reach.1 >= 37;
-                    for (k, (texels, starts)) in
-                        [(own.0, &own.1), (widened.0, &widened.1)].into_iter().enumerate()
-                    {
-                        let Some(source) =
-                            avx2::Started::new(texels, starts, reach, (walk.y0, walk.y1), lanes)
-                        else {
-                            continue;
-                        };
-                        let case = format!("{wrap} {k} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})");
-                        // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is the walk's.
-                        let got = unsafe { walk.rows_started(&source, lanes, poly) };
-                        let want =
-                            unsafe { avx2::rows(&walk, &mut avx2::Runs::new(&texture, lanes), lanes, poly) };
-                        assert_eq!(got, want, "{case}");
-                        if k == 0 {
-                            assert!(!outside_s, "{case}: own rows across the edge along s");
-                            assert!(!(outside_t && wrap == Wrap::Border), "{case}: border rows");
+            crate::filter::ewa::each_isa(|isa| {
+                let mut next = uniform(17);
+                let image = Image::from_fn(37, 23, |i, j| {
+                    glam::Vec4::new(
+                        (i * 5 % 13) as f32 / 13.0,
+                        (j % 7) as f32 / 7.0,
+                        ((i + 2 * j) % 3) as f32,
+                        1.0,
+                    )
+                })
+                .unwrap();
+                let weights = Weights::new(Kernel::default());
+                let poly = weights.short_unsigned().expect("the default Gaussian is a short polynomial");
+                for wrap in Wrap::ALL {
+                    let texture =
+                        Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Vec4::splat(0.5)));
+                    let wide = texture.wide_rows(64);
+                    let own = (texture.image().texels(), texture.row_starts(64));
+                    let widened = (&wide.texels[..], texture.wide_row_starts(&wide, 64));
+                    let (mut across_t, mut across_s) = (0, 0);
+                    for _ in 0..800 {
+                        let (a, b, angle) =
+                            (1.0 + 14.0 * next(), 1.0 + 3.0 * next(), std::f64::consts::PI * next());
+                        let Ellipse { m00, m01, m11 } =
+                            Ellipse::from_axes(&Axes { major: a, minor: b, dir: (angle.cos(), angle.sin()) });
+                        let (uc, vc) = (-10.0 + 57.0 * next(), -10.0 + 43.0 * next());
+                        let walk = Parallelogram::new(m00, m01, m11, uc, vc, m11.sqrt());
+                        let Some(lanes) = walk.lanes() else { continue };
+                        let reach = walk.reach(lanes);
+                        let outside_t = walk.y0 < 0 || walk.y1 >= 23;
+                        let outside_s = reach.0 < 0 || reach.1 >= 37;
+                        for (k, (texels, starts)) in
+                            [(own.0, &own.1), (widened.0, &widened.1)].into_iter().enumerate()
+                        {
+                            let Some(source) =
+                                avx2::Started::new(texels, starts, reach, (walk.y0, walk.y1), lanes)
+                            else {
+                                continue;
+                            };
+                            let case = format!(
+                                "{isa} {wrap} {k} ({m00:.2}, {m01:.2}, {m11:.2}) at ({uc:.2}, {vc:.2})"
+                            );
+                            // SAFETY (both): the CPU has AVX2 and FMA; `lanes` is the walk's.
+                            let got = unsafe { walk.rows_started(&source, lanes, poly) };
+                            let want = unsafe {
+                                avx2::rows(&walk, &mut avx2::Runs::new(&texture, lanes), lanes, poly)
+                            };
+                            assert_eq!(got, want, "{case}");
+                            if k == 0 {
+                                assert!(!outside_s, "{case}: own rows across the edge along s");
+                                assert!(!(outside_t && wrap == Wrap::Border), "{case}: border rows");
+                            }
+                            across_t += usize::from(outside_t);
+                            across_s += usize::from(outside_s);
                         }
-                        across_t += usize::from(outside_t);
-                        across_s += usize::from(outside_s);
                     }
+                    assert!(
+                        across_t > 200 && across_s > 200,
+                        "{wrap}: {across_t} across t, {across_s} across s"
+                    );
                 }
-                assert!(across_t > 200 && across_s > 200, "{wrap}: {across_t} across t, {across_s} across s");
-            }
+            });
         }
     }
 }

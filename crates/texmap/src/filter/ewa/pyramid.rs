@@ -448,7 +448,8 @@ impl EwaLevels {
 ///    line (with polynomial weights each line spans the ellipse's widest chord, a
 ///    parallelogram holding the ellipse with weight 0 outside it and no per-line square root:
 ///    rows set up four at a time and read two texels per 256-bit load in AVX2 where the CPU
-///    has it, and an ellipse at most four (eight) texels wide inside the level summed over
+///    has it, four per 512-bit load with AVX-512F, and an ellipse at most four (eight) texels
+///    wide inside the level summed over
 ///    the four (eight) columns of its bounding box, rows sharing them; otherwise rows, or
 ///    columns for ellipses taller than wide, each line's exact span for other weights),
 ///    weighted by
@@ -969,38 +970,40 @@ mod tests {
                 glam::Vec4::new(check, (i % 7) as f32 / 7.0, (j % 5) as f32 / 5.0, 1.0)
             })
             .unwrap();
-            let mut next = crate::filter::ewa::uniform(3);
-            let bound = u64::from(EwaMip::max_texel_reads(16.0));
-            let mut cases = 0;
-            for wrap in Wrap::ALL {
-                let texture =
-                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
-                let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
-                for k in 0..1500 {
-                    // Scales from 0.2 (magnified) to 40 texels a pixel, stretched up to 60:1.
-                    let scale = 0.2 * 200f64.powf(next());
-                    let stretch = 60f64.powf(next());
-                    let angle = std::f64::consts::PI * next();
-                    let (c, s) = (angle.cos(), angle.sin());
-                    let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
-                    let far = if k % 10 == 0 { 50.0 } else { 1.0 };
-                    let (u, v) = ((-20.0 + 136.0 * next()) * far, (-20.0 + 120.0 * next()) * far);
-                    let fp = Footprint::from_f64(u, v, [[a * c, -b * s], [a * s, b * c]]);
-                    let general = filter.lookup(&fp, &mut NoProbe);
-                    let mut probe = CountingProbe::new();
-                    // SAFETY: the CPU has AVX2 and FMA.
-                    let fast = unsafe { filter.lookup_avx2(&fp, &mut probe) };
-                    let case = format!("{wrap}: {fp:?}");
-                    assert!((fast - general).abs().max_element() <= 2e-5, "{case}: {fast} vs {general}");
-                    assert!(
-                        probe.pending_texel_reads() <= bound,
-                        "{case}: {} reads",
-                        probe.pending_texel_reads()
-                    );
-                    cases += 1;
+            crate::filter::ewa::each_isa(|isa| {
+                let mut next = crate::filter::ewa::uniform(3);
+                let bound = u64::from(EwaMip::max_texel_reads(16.0));
+                let mut cases = 0;
+                for wrap in Wrap::ALL {
+                    let texture =
+                        Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
+                    let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
+                    for k in 0..1500 {
+                        // Scales from 0.2 (magnified) to 40 texels a pixel, stretched up to 60:1.
+                        let scale = 0.2 * 200f64.powf(next());
+                        let stretch = 60f64.powf(next());
+                        let angle = std::f64::consts::PI * next();
+                        let (c, s) = (angle.cos(), angle.sin());
+                        let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
+                        let far = if k % 10 == 0 { 50.0 } else { 1.0 };
+                        let (u, v) = ((-20.0 + 136.0 * next()) * far, (-20.0 + 120.0 * next()) * far);
+                        let fp = Footprint::from_f64(u, v, [[a * c, -b * s], [a * s, b * c]]);
+                        let general = filter.lookup(&fp, &mut NoProbe);
+                        let mut probe = CountingProbe::new();
+                        // SAFETY: the CPU has AVX2 and FMA.
+                        let fast = unsafe { filter.lookup_avx2(&fp, &mut probe) };
+                        let case = format!("{isa} {wrap}: {fp:?}");
+                        assert!((fast - general).abs().max_element() <= 2e-5, "{case}: {fast} vs {general}");
+                        assert!(
+                            probe.pending_texel_reads() <= bound,
+                            "{case}: {} reads",
+                            probe.pending_texel_reads()
+                        );
+                        cases += 1;
+                    }
                 }
-            }
-            assert_eq!(cases, 1500 * Wrap::ALL.len());
+                assert_eq!(cases, 1500 * Wrap::ALL.len());
+            });
         }
     }
 
@@ -1027,44 +1030,48 @@ mod tests {
                 )
             })
             .unwrap();
-            let mut next = crate::filter::ewa::uniform(5);
-            for wrap in Wrap::ALL {
-                let texture =
-                    Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
-                let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
-                let periodic = matches!(wrap, Wrap::Repeat | Wrap::Mirror);
-                let mut through_strip = 0;
-                for k in 0..400 {
-                    // Level 0 (magnified to 1.5 texels a pixel), stretched up to 8:1, centred
-                    // within two texels of u = 0 or (every other one) of u = 1024, anywhere in v.
-                    let scale = 0.3 * 5f64.powf(next());
-                    let stretch = 8f64.powf(next());
-                    let (c, s) =
-                        ((std::f64::consts::PI * next()).cos(), (std::f64::consts::PI * next()).sin());
-                    let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
-                    let right = k % 2 == 1;
-                    let u = if right { 1024.0 } else { 0.0 } + 4.0 * next() - 2.0;
-                    let fp = Footprint::from_f64(u, 1024.0 * next(), [[a * c, -b * s], [a * s, b * c]]);
-                    let Plan::Levels(p) = filter.levels.plan(&fp) else { panic!("{fp:?}: not a level pair") };
-                    let fast = filter.fast(&p, p.level, Role::Fine);
-                    // A mirror's period is two widths: u = 1024 is its fold, not its seam.
-                    let seam = !right || (periodic && wrap != Wrap::Mirror);
-                    if seam && p.level == 0 {
-                        // (Neither the level's window nor its rows' starts reach left of
-                        // column 0: only the strip does.)
-                        assert!(fast.is_some(), "{wrap}: {fp:?}");
-                        through_strip += 1;
+            crate::filter::ewa::each_isa(|isa| {
+                let mut next = crate::filter::ewa::uniform(5);
+                for wrap in Wrap::ALL {
+                    let texture =
+                        Texture::new(image.clone(), WrapMode::uniform(wrap).with_border(Rgba::splat(0.25)));
+                    let filter = EwaMip::new(&texture, &EwaMipOptions::default()).unwrap();
+                    let periodic = matches!(wrap, Wrap::Repeat | Wrap::Mirror);
+                    let mut through_strip = 0;
+                    for k in 0..400 {
+                        // Level 0 (magnified to 1.5 texels a pixel), stretched up to 8:1, centred
+                        // within two texels of u = 0 or (every other one) of u = 1024, anywhere in v.
+                        let scale = 0.3 * 5f64.powf(next());
+                        let stretch = 8f64.powf(next());
+                        let (c, s) =
+                            ((std::f64::consts::PI * next()).cos(), (std::f64::consts::PI * next()).sin());
+                        let (a, b) = (scale * stretch.sqrt(), scale / stretch.sqrt());
+                        let right = k % 2 == 1;
+                        let u = if right { 1024.0 } else { 0.0 } + 4.0 * next() - 2.0;
+                        let fp = Footprint::from_f64(u, 1024.0 * next(), [[a * c, -b * s], [a * s, b * c]]);
+                        let Plan::Levels(p) = filter.levels.plan(&fp) else {
+                            panic!("{fp:?}: not a level pair")
+                        };
+                        let fast = filter.fast(&p, p.level, Role::Fine);
+                        // A mirror's period is two widths: u = 1024 is its fold, not its seam.
+                        let seam = !right || (periodic && wrap != Wrap::Mirror);
+                        if seam && p.level == 0 {
+                            // (Neither the level's window nor its rows' starts reach left of
+                            // column 0: only the strip does.)
+                            assert!(fast.is_some(), "{wrap}: {fp:?}");
+                            through_strip += 1;
+                        }
+                        let general = filter.lookup(&fp, &mut NoProbe);
+                        // SAFETY: the CPU has AVX2 and FMA.
+                        let value = unsafe { filter.lookup_avx2(&fp, &mut NoProbe) };
+                        assert!(
+                            (value - general).abs().max_element() <= 2e-5,
+                            "{isa} {wrap}: {fp:?}: {value} vs {general}"
+                        );
                     }
-                    let general = filter.lookup(&fp, &mut NoProbe);
-                    // SAFETY: the CPU has AVX2 and FMA.
-                    let value = unsafe { filter.lookup_avx2(&fp, &mut NoProbe) };
-                    assert!(
-                        (value - general).abs().max_element() <= 2e-5,
-                        "{wrap}: {fp:?}: {value} vs {general}"
-                    );
+                    assert!(through_strip >= 150, "{wrap}: {through_strip} walks through the strip");
                 }
-                assert!(through_strip >= 150, "{wrap}: {through_strip} walks through the strip");
-            }
+            });
         }
     }
 
