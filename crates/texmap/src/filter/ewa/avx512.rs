@@ -8,6 +8,9 @@
 //! Lane layout: lane `4j + k` of a weight vector (`j` its 128-bit lane) weighs texel `j` of the
 //! `k`-th of its four loads, so that an in-lane broadcast of element `k` (`vshufps` with an
 //! immediate) gives load `k` its four texels' weights.
+//!
+//! Measured on an AMD Zen 5: figure 5 renders 11–13% faster than with the AVX2 walks. CPUs that
+//! lower their clock for 512-bit work (Intel's Skylake-SP generation) were not measured.
 
 use std::arch::x86_64::*;
 
