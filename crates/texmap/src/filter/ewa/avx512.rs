@@ -171,15 +171,15 @@ impl Sums {
 /// Lanes `k < 2` of each 128-bit lane: the weights of the first two loads.
 const FIRST_TWO: __mmask16 = 0x3333;
 
-/// Texel `j` of four loads `k` from the same texel: `j` in each lane of 128-bit lane `j`.
+/// Four loads of four texels: lane `4j + k` holds `j`, the texel it weighs in load `k`.
 #[target_feature(enable = "avx512f")]
 #[inline]
 fn texel_in_load() -> __m512 {
     _mm512_setr_ps(0., 0., 0., 0., 1., 1., 1., 1., 2., 2., 2., 2., 3., 3., 3., 3.)
 }
 
-/// Eight texels of two loads `k` in a row (`k` even: texels 0..4, odd: 4..8) of each of two
-/// rows or lines (`k < 2`, `k ≥ 2`): `j + 4(k mod 2)` in lane `4j + k`.
+/// Eight texels of each of two rows or lines (loads `k < 2` and `k ≥ 2`), two loads a row
+/// (`k` even: texels 0..4, odd: 4..8): lane `4j + k` holds `j + 4(k mod 2)`.
 #[target_feature(enable = "avx512f")]
 #[inline]
 fn texel_in_pair() -> __m512 {
