@@ -1,5 +1,5 @@
-//! EWA's AVX-512 walks: [`Block::sums`](super::block::Block) and the row walk
-//! ([`rows`]) in 512-bit lanes where the CPU has AVX-512F (checked at run time), the same sums
+//! EWA's AVX-512 walks: the row walk ([`rows`]) in 512-bit lanes, and what it shares with the
+//! block sums' AVX-512 form (`block.rs`), where the CPU has AVX-512F (checked at run time), the same sums
 //! as their AVX2 forms up to f32 rounding. One weight vector weighs sixteen texels, read four
 //! per 512-bit load, so a walk issues about half the AVX2 walk's instructions for its weights
 //! and loads; the lines' set-up is the AVX2 walk's
@@ -16,7 +16,6 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-use crate::filter::ewa::block::Block;
 use crate::filter::ewa::parallelogram::avx2::{align_frame, LineSetup, Source};
 use crate::filter::ewa::parallelogram::Parallelogram;
 use crate::filter::ewa::weights::Short;
@@ -48,14 +47,14 @@ pub(super) fn without<R>(f: impl FnOnce() -> R) -> R {
 
 /// A [`Short`] polynomial's coefficients splatted for sixteen lanes, highest degree first
 /// (`c[k]` is the coefficient of `s^(7 − k)`; without `D7` the first is not read).
-struct Coefficients<const D7: bool> {
+pub(super) struct Coefficients<const D7: bool> {
     c: [__m512; 8],
 }
 
 impl<const D7: bool> Coefficients<D7> {
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn new(short: &Short) -> Self {
+    pub(super) fn new(short: &Short) -> Self {
         let (even, odd) = short.coefficients();
         let c = [odd[3], even[3], odd[2], even[2], odd[1], even[1], odd[0], even[0]];
         Self { c: c.map(|c| _mm512_set1_ps(c)) }
@@ -66,7 +65,7 @@ impl<const D7: bool> Coefficients<D7> {
     /// chain, measured no faster.)
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn poly(&self, s: __m512) -> __m512 {
+    pub(super) fn poly(&self, s: __m512) -> __m512 {
         let c = &self.c;
         let mut p = if D7 { _mm512_fmadd_ps(c[0], s, c[1]) } else { c[1] };
         for &ck in &c[2..7] {
@@ -90,7 +89,7 @@ impl<const D7: bool> Coefficients<D7> {
 }
 
 /// Two 512-bit accumulators (four texels each) and, for lines of six, one 256-bit (two).
-struct Sums {
+pub(super) struct Sums {
     acc: [__m512; 2],
     narrow: __m256,
     weight: __m512,
@@ -100,7 +99,7 @@ struct Sums {
 impl Sums {
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         Self {
             acc: [_mm512_setzero_ps(); 2],
             narrow: _mm256_setzero_ps(),
@@ -116,7 +115,7 @@ impl Sums {
     /// The CPU has AVX-512F; each `p[k]`, `k < N`, is readable for sixteen f32s.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    unsafe fn add<const N: usize>(&mut self, w: __m512, p: [*const f32; 4]) {
+    pub(super) unsafe fn add<const N: usize>(&mut self, w: __m512, p: [*const f32; 4]) {
         self.weight = _mm512_add_ps(self.weight, w);
         let acc = &mut self.acc;
         // SAFETY (each): the caller's promise.
@@ -152,7 +151,7 @@ impl Sums {
     /// `(Σ w·T, Σ w)`.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn totals(&self) -> (Vec4, f32) {
+    pub(super) fn totals(&self) -> (Vec4, f32) {
         let sum = _mm512_add_ps(self.acc[0], self.acc[1]);
         let half = _mm256_add_ps(
             _mm256_add_ps(_mm512_castps512_ps256(sum), self.narrow),
@@ -169,12 +168,12 @@ impl Sums {
 }
 
 /// Lanes `k < 2` of each 128-bit lane: the weights of the first two loads.
-const FIRST_TWO: __mmask16 = 0x3333;
+pub(super) const FIRST_TWO: __mmask16 = 0x3333;
 
 /// Four loads of four texels: lane `4j + k` holds `j`, the texel it weighs in load `k`.
 #[target_feature(enable = "avx512f")]
 #[inline]
-fn texel_in_load() -> __m512 {
+pub(super) fn texel_in_load() -> __m512 {
     _mm512_setr_ps(0., 0., 0., 0., 1., 1., 1., 1., 2., 2., 2., 2., 3., 3., 3., 3.)
 }
 
@@ -182,81 +181,8 @@ fn texel_in_load() -> __m512 {
 /// (`k` even: texels 0..4, odd: 4..8): lane `4j + k` holds `j + 4(k mod 2)`.
 #[target_feature(enable = "avx512f")]
 #[inline]
-fn texel_in_pair() -> __m512 {
+pub(super) fn texel_in_pair() -> __m512 {
     _mm512_setr_ps(0., 4., 0., 4., 1., 5., 1., 5., 2., 6., 2., 6., 3., 7., 3., 7.)
-}
-
-/// [`Block::sums`] in 512-bit lanes: four rows of four columns a weight vector (load `k` is
-/// row `k`), or two rows of eight (loads `2r` and `2r + 1` are columns 0..4 and 4..8 of row `r`).
-///
-/// # Safety
-/// The CPU has AVX-512F.
-#[target_feature(enable = "avx512f")]
-pub(super) unsafe fn block_sums<const D7: bool>(b: &Block<'_>, short: &Short) -> (Vec4, f32) {
-    align_frame();
-    let coefficients = Coefficients::<D7>::new(short);
-    let w = &b.window;
-    // SAFETY: the window's first texel is `(x0, y0)`.
-    let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
-    let stride = 4 * w.stride;
-    let (a, bb, c) = (_mm512_set1_ps(b.a), _mm512_set1_ps(b.b), _mm512_set1_ps(b.c));
-    let mut sums = Sums::new();
-    let (dx, dy, step) = if b.columns == 4 {
-        let rows = _mm512_setr_ps(0., 1., 2., 3., 0., 1., 2., 3., 0., 1., 2., 3., 0., 1., 2., 3.);
-        (texel_in_load(), rows, 4.0)
-    } else {
-        let rows = _mm512_setr_ps(0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1., 1.);
-        (texel_in_pair(), rows, 2.0)
-    };
-    // s = (a·dx² − 1) + dy·(b·dx + c·dy), the columns' terms set once.
-    let dx = _mm512_add_ps(_mm512_set1_ps(b.fx), dx);
-    let ax = _mm512_fmsub_ps(_mm512_mul_ps(a, dx), dx, _mm512_set1_ps(1.0));
-    let bx = _mm512_mul_ps(bb, dx);
-    let mut dy = _mm512_add_ps(_mm512_set1_ps(b.fy), dy);
-    let weights = |dy: __m512| coefficients.poly(_mm512_fmadd_ps(dy, _mm512_fmadd_ps(c, dy, bx), ax));
-    let rows = b.rows as usize;
-    if b.columns == 4 {
-        // Four rows a vector (the last may be the window's row rounding them up to even, outside
-        // the ellipse); then two where two are left.
-        let quads = (rows + 1) / 4;
-        for quad in 0..quads {
-            let w = weights(dy);
-            dy = _mm512_add_ps(dy, _mm512_set1_ps(step));
-            // SAFETY: rows `4·quad..4·quad + 4` of the window, texels 0..4 of each.
-            unsafe {
-                let p = first.add(4 * quad * stride);
-                sums.add::<4>(w, [p, p.add(stride), p.add(2 * stride), p.add(3 * stride)]);
-            }
-        }
-        if 4 * quads < rows {
-            let w = _mm512_maskz_mov_ps(FIRST_TWO, weights(dy));
-            // SAFETY: the window's last two rows (its rows are even in number).
-            unsafe {
-                let p = first.add(4 * quads * stride);
-                sums.add::<2>(w, [p, p.add(stride), p, p]);
-            }
-        }
-    } else {
-        for pair in 0..rows / 2 {
-            let w = weights(dy);
-            dy = _mm512_add_ps(dy, _mm512_set1_ps(step));
-            // SAFETY: rows `2·pair` and `2·pair + 1` of the window, texels 0..8 of each.
-            unsafe {
-                let p = first.add(2 * pair * stride);
-                let q = p.add(stride);
-                sums.add::<4>(w, [p, p.add(16), q, q.add(16)]);
-            }
-        }
-        if rows % 2 == 1 {
-            let w = _mm512_maskz_mov_ps(FIRST_TWO, weights(dy));
-            // SAFETY: the window's last row, texels 0..8.
-            unsafe {
-                let p = first.add((rows - 1) * stride);
-                sums.add::<2>(w, [p, p.add(16), p, p]);
-            }
-        }
-    }
-    sums.totals()
 }
 
 /// The AVX2 row walk ([`super::parallelogram::avx2::rows`]) in 512-bit lanes: each step's four

@@ -29,18 +29,18 @@ const MAX_ROWS: i32 = 64;
 pub(super) struct Block<'a> {
     /// The texels from the bounding box's first texel `(x0, y0)`: `columns` a row, the rows
     /// of four columns rounded up to even.
-    pub(super) window: RawWindow<'a>,
+    window: RawWindow<'a>,
     /// 4 or 8.
-    pub(super) columns: i32,
+    columns: i32,
     /// The rows with texels inside the ellipse.
-    pub(super) rows: i32,
+    rows: i32,
     /// `x0 − uc` and `y0 − vc`.
-    pub(super) fx: f32,
-    pub(super) fy: f32,
+    fx: f32,
+    fy: f32,
     /// `s = 2Q − 1 = a·dx² + b·dx·dy + c·dy² − 1` (`2 M⁻¹` written out).
-    pub(super) a: f32,
-    pub(super) b: f32,
-    pub(super) c: f32,
+    a: f32,
+    b: f32,
+    c: f32,
 }
 
 impl<'a> Block<'a> {
@@ -141,8 +141,8 @@ impl<'a> Block<'a> {
     unsafe fn sums_avx512(&self, short: &Short) -> (Vec4, f32) {
         // SAFETY (both): the CPU has AVX-512F.
         match short.degree7() {
-            true => unsafe { avx512::block_sums::<true>(self, short) },
-            false => unsafe { avx512::block_sums::<false>(self, short) },
+            true => unsafe { self.sums_avx512_with::<true>(short) },
+            false => unsafe { self.sums_avx512_with::<false>(short) },
         }
     }
 
@@ -158,6 +158,81 @@ impl<'a> Block<'a> {
             true => unsafe { self.sums_with::<true>(short) },
             false => unsafe { self.sums_with::<false>(short) },
         }
+    }
+
+    /// [`Self::sums_avx512`] with [`avx512::Coefficients`]`<D7>`: four rows of four columns a
+    /// weight vector (load `k` is row `k`), or two rows of eight (loads `2r` and `2r + 1` are
+    /// columns 0..4 and 4..8 of row `r`).
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn sums_avx512_with<const D7: bool>(&self, short: &Short) -> (Vec4, f32) {
+        align_frame();
+        let coefficients = avx512::Coefficients::<D7>::new(short);
+        let w = &self.window;
+        // SAFETY: the window's first texel is `(x0, y0)`.
+        let first = unsafe { w.texels.as_ptr().add(w.origin) }.cast::<f32>();
+        let stride = 4 * w.stride;
+        let (a, b, c) = (_mm512_set1_ps(self.a), _mm512_set1_ps(self.b), _mm512_set1_ps(self.c));
+        let mut sums = avx512::Sums::new();
+        let (dx, dy, step) = if self.columns == 4 {
+            let rows = _mm512_setr_ps(0., 1., 2., 3., 0., 1., 2., 3., 0., 1., 2., 3., 0., 1., 2., 3.);
+            (avx512::texel_in_load(), rows, 4.0)
+        } else {
+            let rows = _mm512_setr_ps(0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1., 1.);
+            (avx512::texel_in_pair(), rows, 2.0)
+        };
+        // s = (a·dx² − 1) + dy·(b·dx + c·dy), the columns' terms set once.
+        let dx = _mm512_add_ps(_mm512_set1_ps(self.fx), dx);
+        let ax = _mm512_fmsub_ps(_mm512_mul_ps(a, dx), dx, _mm512_set1_ps(1.0));
+        let bx = _mm512_mul_ps(b, dx);
+        let mut dy = _mm512_add_ps(_mm512_set1_ps(self.fy), dy);
+        let weights = |dy: __m512| coefficients.poly(_mm512_fmadd_ps(dy, _mm512_fmadd_ps(c, dy, bx), ax));
+        let rows = self.rows as usize;
+        if self.columns == 4 {
+            // Four rows a vector (the last may be the window's row rounding them up to even,
+            // outside the ellipse); then two where two are left.
+            let quads = (rows + 1) / 4;
+            for quad in 0..quads {
+                let w = weights(dy);
+                dy = _mm512_add_ps(dy, _mm512_set1_ps(step));
+                // SAFETY: rows `4·quad..4·quad + 4` of the window, texels 0..4 of each.
+                unsafe {
+                    let p = first.add(4 * quad * stride);
+                    sums.add::<4>(w, [p, p.add(stride), p.add(2 * stride), p.add(3 * stride)]);
+                }
+            }
+            if 4 * quads < rows {
+                let w = _mm512_maskz_mov_ps(avx512::FIRST_TWO, weights(dy));
+                // SAFETY: the window's last two rows (its rows are even in number).
+                unsafe {
+                    let p = first.add(4 * quads * stride);
+                    sums.add::<2>(w, [p, p.add(stride), p, p]);
+                }
+            }
+        } else {
+            for pair in 0..rows / 2 {
+                let w = weights(dy);
+                dy = _mm512_add_ps(dy, _mm512_set1_ps(step));
+                // SAFETY: rows `2·pair` and `2·pair + 1` of the window, texels 0..8 of each.
+                unsafe {
+                    let p = first.add(2 * pair * stride);
+                    let q = p.add(stride);
+                    sums.add::<4>(w, [p, p.add(16), q, q.add(16)]);
+                }
+            }
+            if rows % 2 == 1 {
+                let w = _mm512_maskz_mov_ps(avx512::FIRST_TWO, weights(dy));
+                // SAFETY: the window's last row, texels 0..8.
+                unsafe {
+                    let p = first.add((rows - 1) * stride);
+                    sums.add::<2>(w, [p, p.add(16), p, p]);
+                }
+            }
+        }
+        sums.totals()
     }
 
     /// [`Self::sums`] with [`Coefficients`]`<D7>`.
